@@ -1,0 +1,1 @@
+"""MeanFuser policy plugin."""
