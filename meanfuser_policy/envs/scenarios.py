@@ -17,6 +17,7 @@ because the plan-tracking wrapper (:mod:`meanfuser_policy.envs.plan_tracking_env
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 import numpy as np
@@ -166,3 +167,7 @@ SCENARIOS: dict[str, type] = {
     "intersection": IntersectionScenario,
 }
 """Scenario name -> highway-env class. The names are the dataset's ``task`` strings."""
+
+# IDM vehicles on a route warn at every junction where the route and the closest lane disagree for a
+# step ("Route ... does not start after current road"); highway-env recovers by itself, so keep it quiet.
+logging.getLogger("highway_env.road.road").setLevel(logging.ERROR)
