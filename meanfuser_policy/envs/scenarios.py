@@ -35,7 +35,7 @@ SIMULATION_FREQUENCY = 10
 CONTINUOUS_ACTION = {
     "type": "ContinuousAction",
     "acceleration_range": [-8.0, 6.0],  # [m/s^2]: covers IDM's +-6 plus emergency braking
-    "steering_range": [-np.pi / 4, np.pi / 4],  # [rad]
+    "steering_range": [-np.pi / 3, np.pi / 3],  # [rad]: IDM vehicles (the experts) steer up to pi/3
     "longitudinal": True,
     "lateral": True,
 }

@@ -7,8 +7,8 @@ and, at every 10 Hz simulation step, turns it into highway-env ``ContinuousActio
 
 Algorithm, per simulation step at time ``tau`` since the plan was given:
 
-1. Prepend the plan-time pose (the origin) to the plan and parametrise the polyline by time
-   (piecewise linear) and by arc length.
+1. Prepend the plan-time pose (the origin) to the plan, join the poses by a cubic Hermite curve whose
+   tangents follow the plan headings, and parametrise it by arc length (and the poses by time).
 2. Project the ego's position on the polyline to get its arc-length progress ``s``.
 3. Steering (pure pursuit): take the polyline point ``L = max(min_lookahead, v * lookahead_time)``
    further along; the arc through it tangent to the ego's velocity has curvature
@@ -38,7 +38,7 @@ PLAN_DT = 0.5
 class TrackerGains:
     """Controller constants. Defaults are tuned so a followed expert plan is within 0.2 m after 0.5 s."""
 
-    lookahead_time: float = 0.4
+    lookahead_time: float = 0.5
     """Pure-pursuit lookahead distance as speed times this [s]."""
     min_lookahead: float = 3.0
     """Lower bound of the lookahead distance [m]."""
@@ -48,8 +48,27 @@ class TrackerGains:
     """Feedback on the along-track position error [1/s^2]."""
 
 
+def _hermite_path(poses: np.ndarray, per_segment: int) -> np.ndarray:
+    """Points ``(per_segment * (N - 1) + 1, 2)`` of a cubic Hermite curve through ``poses`` ``(N, 3)``.
+
+    The tangents follow the poses' headings (scaled by the chord), so a lane change is followed as the
+    curve the plan describes rather than as 10 m chords, which pure pursuit would track with a lag.
+    """
+    p0, p1 = poses[:-1, :2], poses[1:, :2]
+    chord = np.linalg.norm(p1 - p0, axis=1, keepdims=True)
+    m0 = chord * np.stack([np.cos(poses[:-1, 2]), np.sin(poses[:-1, 2])], axis=1)
+    m1 = chord * np.stack([np.cos(poses[1:, 2]), np.sin(poses[1:, 2])], axis=1)
+    u = np.linspace(0.0, 1.0, per_segment, endpoint=False)[None, :, None]
+    h00, h10, h01, h11 = 2 * u**3 - 3 * u**2 + 1, u**3 - 2 * u**2 + u, -2 * u**3 + 3 * u**2, u**3 - u**2
+    curve = h00 * p0[:, None] + h10 * m0[:, None] + h01 * p1[:, None] + h11 * m1[:, None]
+    return np.concatenate([curve.reshape(-1, 2), poses[-1:, :2]], axis=0)
+
+
 class PlanTracker:
     """Turns one plan into per-step (acceleration, steering) commands. Call :meth:`set_plan`, then :meth:`control`."""
+
+    DENSIFY = 8
+    """Path points per plan segment."""
 
     def __init__(self, vehicle_length: float, gains: TrackerGains | None = None) -> None:
         self.vehicle_length = vehicle_length
@@ -64,21 +83,24 @@ class PlanTracker:
         plan = np.asarray(plan, dtype=np.float64)
         if plan.shape != (PLAN_HORIZON_STEPS, 3):
             raise ValueError(f"plan: expected shape ({PLAN_HORIZON_STEPS}, 3), got {plan.shape}")
-        local = np.concatenate([np.zeros((1, 2)), plan[:, :2]], axis=0)
-        self._points = ego_to_world_points(local, ego_position, ego_heading)
+        poses = np.concatenate([np.zeros((1, 3)), plan], axis=0)  # ego frame, origin first
+        dense = _hermite_path(poses, self.DENSIFY)
+        self._points = ego_to_world_points(dense, ego_position, ego_heading)
         seg = np.linalg.norm(np.diff(self._points, axis=0), axis=1)
         self._cum_s = np.concatenate([[0.0], np.cumsum(seg)])
+        self._node_s = self._cum_s[:: self.DENSIFY]  # arc length at each plan pose
+        node_seg = np.diff(self._node_s)
         # Segment k's mean speed holds at its midpoint; the current speed holds at tau = 0.
         mid_t = (np.arange(PLAN_HORIZON_STEPS) + 0.5) * PLAN_DT
         self._ref_speed_t = np.concatenate([[0.0], mid_t])
-        self._ref_speed_v = np.concatenate([[ego_speed], seg / PLAN_DT])
+        self._ref_speed_v = np.concatenate([[ego_speed], node_seg / PLAN_DT])
 
     def reference_arc_length(self, tau: float) -> float:
         """Arc length the plan has covered ``tau`` seconds after the plan time (extrapolated at the end)."""
         times = np.arange(PLAN_HORIZON_STEPS + 1) * PLAN_DT
         if tau <= times[-1]:
-            return float(np.interp(tau, times, self._cum_s))
-        return float(self._cum_s[-1] + self._ref_speed_v[-1] * (tau - times[-1]))
+            return float(np.interp(tau, times, self._node_s))
+        return float(self._node_s[-1] + self._ref_speed_v[-1] * (tau - times[-1]))
 
     def _project(self, position: np.ndarray) -> float:
         """Arc length of the closest point of the polyline to ``position``."""
