@@ -131,7 +131,7 @@ class PlanTrackingEnv(gym.Env):
         accel_range = self.sim.action_type.acceleration_range
         steer_range = self.sim.action_type.steering_range
         for k in range(SUBSTEPS):
-            accel, steer = self.tracker.control(k / SIMULATION_FREQUENCY, ego.position, ego.heading, ego.speed, ego.action["steering"])
+            accel, steer = self.tracker.control(k / SIMULATION_FREQUENCY, ego.position, ego.heading, ego.speed)
             normalized = np.array(
                 [hw_utils.lmap(accel, accel_range, [-1, 1]), hw_utils.lmap(steer, steer_range, [-1, 1])], dtype=np.float64
             )

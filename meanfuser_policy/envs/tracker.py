@@ -10,11 +10,13 @@ Algorithm, per simulation step at time ``tau`` since the plan was given:
 1. Prepend the plan-time pose (the origin) to the plan, join the poses by a cubic Hermite curve whose
    tangents follow the plan headings, and parametrise it by arc length (and the poses by time).
 2. Project the ego's position on the polyline to get its arc-length progress ``s``.
-3. Steering (pure pursuit): take the polyline point ``L = max(min_lookahead, v * lookahead_time)``
-   further along; the arc through it tangent to the ego's velocity has curvature
-   ``kappa = 2 sin(alpha) / L``. highway-env's bicycle (reference at the centre, wheelbase = length)
-   follows curvature ``2 sin(beta) / length`` with slip ``beta = atan(tan(delta) / 2)``, so
-   ``delta = atan(2 tan(asin(kappa * length / 2)))``.
+3. Steering (pure pursuit): take the path point ``L = max(min_lookahead, v * lookahead_time)``
+   further along, at distance ``D`` and angle ``phi`` from the ego. highway-env's bicycle (reference at
+   the centre, wheelbase = length ``l``) moves along ``heading + beta`` with ``beta = atan(tan(delta) / 2)``
+   and follows curvature ``2 sin(beta) / l``; the pure-pursuit arc through the target that starts along
+   that direction has curvature ``2 sin(phi - beta) / D``. Equal curvatures give
+   ``tan(beta) = l sin(phi) / (D + l cos(phi))`` and ``delta = atan(2 tan(beta))``. The slip depends on the
+   command itself, so it is solved for, not taken from the previous step (that fed back and oscillated).
 4. Speed: the plan's speed profile (segment speeds at segment midpoints) gives the reference speed
    and its slope (feed-forward acceleration); the gap between the plan's arc length at ``tau`` and
    ``s`` and the speed error add feedback.
@@ -38,7 +40,7 @@ PLAN_DT = 0.5
 class TrackerGains:
     """Controller constants. Defaults are tuned so a followed expert plan is within 0.2 m after 0.5 s."""
 
-    lookahead_time: float = 0.5
+    lookahead_time: float = 0.2
     """Pure-pursuit lookahead distance as speed times this [s]."""
     min_lookahead: float = 3.0
     """Lower bound of the lookahead distance [m]."""
@@ -122,15 +124,12 @@ class PlanTracker:
             return self._points[-1] + direction / norm * (s - self._cum_s[-1])
         return np.stack([np.interp(s, self._cum_s, self._points[:, i]) for i in range(2)])
 
-    def control(
-        self, tau: float, position: np.ndarray, heading: float, speed: float, steering: float
-    ) -> tuple[float, float]:
+    def control(self, tau: float, position: np.ndarray, heading: float, speed: float) -> tuple[float, float]:
         """Commands for the next simulation step.
 
         Args:
             tau: time since the plan was set [s].
             position, heading, speed: the ego's current world-frame state.
-            steering: the steering angle applied in the previous step (for the slip angle) [rad].
 
         Returns:
             ``(acceleration [m/s^2], steering angle [rad])``, unclipped.
@@ -142,13 +141,15 @@ class PlanTracker:
             target_local = np.array([lookahead, 0.0])
         else:
             target_local = world_to_ego_points(self._point_at(s + lookahead), position, heading)
-        slip = np.arctan(0.5 * np.tan(steering))
-        # The velocity points `slip` to the right of the heading, i.e. at -slip in the ego frame.
-        alpha = np.arctan2(target_local[1], target_local[0]) + slip
-        # Ego frame y is to the left; highway-env steering is positive to the right (world y down).
-        kappa = 2.0 * np.sin(alpha) / max(np.hypot(*target_local), 1e-3)
-        beta = np.arcsin(np.clip(kappa * self.vehicle_length / 2.0, -1.0, 1.0))
-        steer = -float(np.arctan(2.0 * np.tan(beta)))
+        # The centre moves along heading + slip with slip = atan(tan(delta) / 2), and the path turns at
+        # curvature 2 sin(slip) / length. The arc from here through the target that starts along
+        # heading + slip has curvature 2 sin(phi - slip) / D; equating both gives the slip in closed form.
+        phi = np.arctan2(target_local[1], target_local[0])  # ego frame: left positive
+        distance = max(float(np.hypot(*target_local)), 1e-3)
+        length = self.vehicle_length
+        slip = np.arctan2(length * np.sin(phi), distance + length * np.cos(phi))
+        # highway-env steering is positive to the right (its world y points down).
+        steer = -float(np.arctan(2.0 * np.tan(slip)))
         if speed < 0:
             steer = -steer
 
