@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import meanfuser_policy.envs  # noqa: F401  (registers the ids)
-from meanfuser_policy.envs import ENV_IDS, OBS_BEV, OBS_SEMANTIC, OBS_STATE, PlanTrackingEnv
+from meanfuser_policy.envs import ENV_IDS, OBS_BEV, LABEL_SEMANTIC, OBS_STATE, PlanTrackingEnv
 from meanfuser_policy.envs.bev import SEMANTIC_CLASSES
 
 
@@ -23,7 +23,7 @@ def test_observation_and_info_contract():
     obs, _ = env.reset(seed=3)
     assert env.observation_space.contains(obs)
     assert obs[OBS_BEV].dtype == np.uint8 and obs[OBS_BEV].shape == (128, 64, 3)
-    assert obs[OBS_SEMANTIC].max() < len(SEMANTIC_CLASSES)
+    assert obs[LABEL_SEMANTIC].max() < len(SEMANTIC_CLASSES)
     assert obs[OBS_STATE][3:].sum() == 1.0  # one command
     assert obs[OBS_STATE][3 + 1] == 1.0  # the highway goes straight on
     obs, _, terminated, truncated, info = env.step(cruise_plan(25.0).reshape(-1))  # the flat LeRobot action

@@ -31,7 +31,7 @@ def test_recorded_dataset_loads_offline_with_the_contract_shapes(tiny):
     assert batch["observation.images.bev"].shape == (6, 3, 128, 64)
     assert batch["observation.images.bev"].dtype == torch.float32 and batch["observation.images.bev"].max() <= 1.0
     assert batch["observation.state"].shape == (6, 7) and batch["observation.state"].dtype == torch.float32
-    assert batch["observation.bev_semantic"].shape == (6, 128, 64)
+    assert batch["label.bev_semantic"].shape == (6, 128, 64)
     assert batch["action"].shape == (6, 24) and batch["action"].dtype == torch.float32
     assert set(batch["task"]) == {"highway", "merge"}
     plans = batch["action"].reshape(6, 8, 3)
@@ -50,7 +50,7 @@ def test_same_arguments_give_identical_data(tiny, tmp_path):
     record(again, "local/again", ["highway", "merge"], episodes=1, env_config=ENV, perturbation=PerturbationConfig(prob=0.3))
     a, b = load(tiny), load(again)
     for i in range(len(a)):
-        for key in ("observation.images.bev", "observation.state", "observation.bev_semantic", "action", "meta.perturbed"):
+        for key in ("observation.images.bev", "observation.state", "label.bev_semantic", "action", "meta.perturbed"):
             torch.testing.assert_close(a[i][key], b[i][key], rtol=0, atol=0)
 
 
@@ -82,3 +82,63 @@ def test_bad_arguments_get_a_clear_error(tmp_path, argv, message):
 def test_split_seed_ranges_are_disjoint():
     assert split_of_seed(split_seeds("val", 0, 1)[0]) == "val"
     assert not set(split_seeds("train", 0, 100)) & set(split_seeds("test", 0, 100))
+
+
+def test_lerobot_training_dataloader_reads_it_with_delta_timestamps(tiny):
+    from lerobot.configs.default import DatasetConfig
+    from lerobot.configs.train import TrainPipelineConfig
+    from lerobot.datasets.factory import make_dataset
+    from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
+    from lerobot.utils.feature_utils import dataset_to_policy_features
+
+    cfg = TrainPipelineConfig(dataset=DatasetConfig(repo_id="local/tiny", root=str(tiny)), policy=DiffusionConfig(push_to_hub=False, device="cpu"))
+    ds = make_dataset(cfg)
+    batch = next(iter(torch.utils.data.DataLoader(ds, batch_size=2)))
+    assert batch["observation.state"].shape[:2] == (2, cfg.policy.n_obs_steps)
+    assert batch["action"].shape[-1] == 24
+    # The semantic label travels in the batch but is no policy input.
+    assert "label.bev_semantic" in batch
+    assert "label.bev_semantic" not in dataset_to_policy_features(ds.meta.features)
+
+
+def real_frame(episode) -> dict:
+    frame = episode.frames[0]
+    return {
+        "observation.images.bev": frame["observation.images.bev"], "observation.state": frame["observation.state"],
+        "label.bev_semantic": frame["label.bev_semantic"], "action": frame["action"],
+        "meta.seed": np.array([episode.seed]), "meta.style": episode.style.as_array(), "meta.perturbed": np.array([0]),
+    }
+
+
+def test_interrupted_run_keeps_the_finished_episodes_and_resumes(tmp_path, monkeypatch):
+    import meanfuser_policy.data.record as rec
+
+    root = tmp_path / "interrupted"
+    real_write = rec._write_episode
+    calls = []
+
+    def write_then_interrupt(dataset, episode):
+        if calls:  # the second episode is interrupted half-written
+            dataset.add_frame({**real_frame(episode), "task": episode.scenario})
+            raise KeyboardInterrupt
+        calls.append(episode.seed)
+        real_write(dataset, episode)
+
+    monkeypatch.setattr(rec, "_write_episode", write_then_interrupt)
+    record(root, "local/interrupted", ["highway"], episodes=3, env_config=ENV)
+    assert load(root).num_episodes == 1 and len(load(root)) == 3  # finalized, readable, no half episode
+    monkeypatch.setattr(rec, "_write_episode", real_write)
+    record(root, "local/interrupted", ["highway"], episodes=3, env_config=ENV, resume=True)
+    assert load(root).num_episodes == 3
+    assert [m["seed"] for m in read_episode_metadata(root)] == [0, 1, 2]
+
+
+def test_two_workers_write_the_same_data_as_one(tmp_path):
+    one, two = tmp_path / "one", tmp_path / "two"
+    record(one, "local/one", ["highway"], episodes=2, env_config=ENV, workers=1)
+    record(two, "local/two", ["highway"], episodes=2, env_config=ENV, workers=2)
+    a, b = load(one), load(two)
+    assert len(a) == len(b)
+    for i in range(len(a)):
+        torch.testing.assert_close(a[i]["action"], b[i]["action"], rtol=0, atol=0)
+        torch.testing.assert_close(a[i]["observation.images.bev"], b[i]["observation.images.bev"], rtol=0, atol=0)

@@ -5,8 +5,11 @@ Observation (a dict with the dataset's keys, :mod:`meanfuser_policy.data.feature
 - ``observation.images.bev``: ``(H, W, 3)`` uint8, highway-env's rendering around the ego, ego heading up;
 - ``observation.state``: ``(7,)`` float32 = speed [m/s], longitudinal acceleration [m/s^2],
   yaw rate [rad/s, left positive], driving command one-hot (left, straight, right, unknown);
-- ``observation.bev_semantic``: ``(H, W)`` uint8 semantic label from the exact sim state
-  (:data:`meanfuser_policy.envs.bev.SEMANTIC_CLASSES`), the map auxiliary head's target.
+- ``label.bev_semantic``: ``(H, W)`` uint8 semantic label from the exact sim state
+  (:data:`meanfuser_policy.envs.bev.SEMANTIC_CLASSES`), the map auxiliary head's target. It is
+  privileged, so its key is outside ``observation.*``: LeRobot's ``dataset_to_policy_features`` then keeps
+  it out of every policy's inputs (it would otherwise become a per-pixel normalised state), while
+  training batches still carry it.
 
 Action: ``(8, 3)`` float ego-frame plan (x forward, y left, heading), poses 0.5 s apart; the flattened
 ``(24,)`` LeRobot action is accepted too. A :class:`~meanfuser_policy.envs.tracker.PlanTracker` turns it
@@ -18,7 +21,9 @@ into highway-env ``ContinuousAction`` commands for five 10 Hz simulation steps.
 ``ego_corners_on_road (T, 4)``, ``lane_id (T,)``, ``lane_lateral_offset (T,)`` [m, left positive],
 ``distance_travelled (T,)`` [m since reset], ``others (T, N, 6)`` = x, y, heading, speed, length, width
 of the ``N = max_other_vehicles`` nearest vehicles with ``others_mask (T, N)``, and the scalars
-``crashed``, ``off_road``, ``time`` [s], ``scenario``.
+``crashed``, ``off_road``, ``goal_reached`` (the scenario's own end: merge passed, intersection exit
+reached), ``time`` [s], ``scenario``, and ``substeps_valid (T,)`` (False after an early end; those
+records repeat the last valid one).
 """
 
 from __future__ import annotations
@@ -40,7 +45,7 @@ from meanfuser_policy.envs.tracker import PLAN_DT, PLAN_HORIZON_STEPS, PlanTrack
 
 OBS_BEV = "observation.images.bev"
 OBS_STATE = "observation.state"
-OBS_SEMANTIC = "observation.bev_semantic"
+LABEL_SEMANTIC = "label.bev_semantic"
 STATE_NAMES = ("speed", "acceleration", "yaw_rate", *(f"command_{c}" for c in COMMANDS))
 
 SUBSTEPS = int(round(PLAN_DT * SIMULATION_FREQUENCY))
@@ -92,7 +97,7 @@ class PlanTrackingEnv(gym.Env):
             {
                 OBS_BEV: spaces.Box(0, 255, (h, w, 3), np.uint8),
                 OBS_STATE: spaces.Box(-np.inf, np.inf, (len(STATE_NAMES),), np.float32),
-                OBS_SEMANTIC: spaces.Box(0, len(SEMANTIC_CLASSES) - 1, (h, w), np.uint8),
+                LABEL_SEMANTIC: spaces.Box(0, len(SEMANTIC_CLASSES) - 1, (h, w), np.uint8),
             }
         )
         self.action_space = spaces.Box(-np.inf, np.inf, (PLAN_HORIZON_STEPS, 3), np.float32)
@@ -138,14 +143,15 @@ class PlanTrackingEnv(gym.Env):
             _, _, sim_terminated, _, _ = self.sim.step(np.clip(normalized, -1.0, 1.0))
             self._update_kinematics()
             records.append(self._record_substep())
-            off_road = not ego.on_road
-            if sim_terminated or ego.crashed or (self.config["terminate_off_road"] and off_road):
+            if sim_terminated or ego.crashed or (self.config["terminate_off_road"] and not ego.on_road):
                 terminated = True
                 break
         self.time += PLAN_DT
         truncated = not terminated and self.time >= self.config["duration"] - 1e-9
         info = self._stack_records(records)
-        info.update(crashed=bool(ego.crashed), off_road=bool(not ego.on_road), time=self.time, scenario=self.scenario)
+        off_road = not ego.on_road
+        goal_reached = bool(terminated and sim_terminated and not ego.crashed and not off_road)
+        info.update(crashed=bool(ego.crashed), off_road=off_road, goal_reached=goal_reached, time=self.time, scenario=self.scenario)
         return self._observe(), 0.0, terminated, truncated, info
 
     def render(self) -> np.ndarray:
@@ -172,7 +178,7 @@ class PlanTrackingEnv(gym.Env):
         return {
             OBS_BEV: self.render(),
             OBS_STATE: state,
-            OBS_SEMANTIC: rasterize_bev_semantics(self.road, self.ego, self.bev_spec),
+            LABEL_SEMANTIC: rasterize_bev_semantics(self.road, self.ego, self.bev_spec),
         }
 
     def _record_substep(self) -> dict[str, np.ndarray]:

@@ -1,4 +1,9 @@
-"""Gymnasium ids of the plan-tracking scenarios: ``gymnasium.make("meanfuser/Highway-v0")``."""
+"""Gymnasium ids of the plan-tracking scenarios.
+
+Importing :mod:`meanfuser_policy.envs` registers them; without that import, gymnasium's module prefix
+does it: ``gymnasium.make("meanfuser_policy.envs:meanfuser/Highway-v0")`` (gymnasium 1.x has no plugin
+entry points).
+"""
 
 from __future__ import annotations
 
@@ -14,7 +19,7 @@ ENV_IDS = {
 
 
 def register_envs() -> None:
-    """Register every id once (idempotent; also called by gymnasium's ``gymnasium.envs`` entry point)."""
+    """Register every id once (idempotent)."""
     for scenario, env_id in ENV_IDS.items():
         if env_id not in gym.registry:
             gym.register(
