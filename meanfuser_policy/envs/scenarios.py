@@ -57,6 +57,9 @@ class _PlanTrackingScenario:
     ROUTE_DESTINATION: str | None = None
     """highway-env node the ego is routed to (None: follow the road, no route)."""
 
+    EXPERT_SPEED_CAP: float | None = None
+    """Upper bound on the experts' target speed [m/s] on top of the lanes' speed limits (None: none)."""
+
     def define_spaces(self) -> None:
         super().define_spaces()
         self.observation_type = NoObservation(self)
@@ -114,6 +117,9 @@ class RoundaboutScenario(_PlanTrackingScenario, RoundaboutEnv):
     """Single-lane-entry roundabout; the ego is routed to the north exit as in highway-env."""
 
     ROUTE_DESTINATION = "nxs"
+    EXPERT_SPEED_CAP = 9.0
+    """The ring's lanes carry highway-env's default 20 m/s limit; an IDM ego at 17 m/s (0.6 g on the
+    20 m ring) cut the exit corner off the road. Traffic here drives at 8-16 m/s."""
 
     @classmethod
     def default_config(cls) -> dict:

@@ -123,6 +123,9 @@ class Demonstrator:
             road, ego_copy.position.copy(), heading=ego.heading, speed=ego.speed,
             target_lane_index=target, route=route, timer=self._timer,
         ).apply_style(self.style)
+        cap = env.sim.EXPERT_SPEED_CAP
+        if cap is not None:
+            driver.target_speed = min(driver.target_speed, cap)
         road.vehicles[road.vehicles.index(ego_copy)] = driver
         memory = {}
 

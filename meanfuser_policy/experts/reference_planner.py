@@ -5,7 +5,8 @@ speeds, simulates them, scores each with the PDM score and keeps the best. Here,
 exact state available, the proposals are:
 
 1. every target lane in {current, left, right} that exists and is reachable, and
-2. every target speed in ``speed_fractions`` times the lane's speed limit,
+2. every target speed in ``speed_fractions`` times the lane's speed limit (and the scenario's
+   ``EXPERT_SPEED_CAP``),
 
 each rolled out 4 s on a copy of the road near the ego (:func:`~meanfuser_policy.envs.sim_copy.copy_road_near`)
 with an IDM ego that keeps to its target lane, while the other vehicles react as in the real sim.
@@ -109,6 +110,8 @@ class ReferencePlanner:
         out = []
         for lane_index in self._candidate_lanes(env):
             limit = env.road.network.get_lane(lane_index).speed_limit or 30.0
+            if env.sim.EXPERT_SPEED_CAP is not None:
+                limit = min(limit, env.sim.EXPERT_SPEED_CAP)
             for fraction in self.config.speed_fractions:
                 out.append(self._rollout(env, lane_index, fraction * limit))
         return out
