@@ -39,7 +39,7 @@ from highway_env.vehicle.graphics import VehicleGraphics
 
 from meanfuser_policy.envs.bev import SEMANTIC_CLASSES, BevSpec, rasterize_bev_semantics, render_bev_image
 from meanfuser_policy.envs.frames import wrap_angle, world_to_map_poses
-from meanfuser_policy.envs.road_queries import COMMANDS, corners_on_road, driving_command, plan_route
+from meanfuser_policy.envs.road_queries import COMMANDS, corners_on_road, driving_command, plan_route, remaining_route
 from meanfuser_policy.envs.scenarios import SCENARIOS, SIMULATION_FREQUENCY
 from meanfuser_policy.envs.tracker import PLAN_DT, PLAN_HORIZON_STEPS, PlanTracker, TrackerGains
 
@@ -166,6 +166,10 @@ class PlanTrackingEnv(gym.Env):
         self._yaw_rate = -float(wrap_angle(float(ego.heading) - self._last_heading)) / dt
         self._distance += abs(self._last_speed) * dt  # highway-env moves with the speed before the update
         self._last_speed, self._last_heading = float(ego.speed), float(ego.heading)
+
+    def remaining_route(self) -> list | None:
+        """The ego's route from the segment it is on (a copy), or None where the scenario has no route."""
+        return remaining_route(self.route, self.ego.lane_index) if self.route else None
 
     def command_index(self) -> int:
         ego = self.ego

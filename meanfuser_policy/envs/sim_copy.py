@@ -42,3 +42,14 @@ def copy_road_near(road: Road, ego, behind: float = LOOKAHEAD_BEHIND_M, ahead: f
     new_road.objects = [copy.deepcopy(o, memo) for o in road.objects]
     ego_copy = new_road.vehicles[keep.index(ego)]
     return new_road, ego_copy
+
+
+def copy_road_with_driver(env, make_driver) -> tuple[Road, object]:
+    """Copy the road near ``env.ego`` and put ``make_driver(road_copy, ego_copy)`` in the ego's place.
+
+    The experts plan by rolling such a copy forward with their own driver model as the ego.
+    """
+    road, ego_copy = copy_road_near(env.road, env.ego)
+    driver = make_driver(road, ego_copy)
+    road.vehicles[road.vehicles.index(ego_copy)] = driver
+    return road, driver

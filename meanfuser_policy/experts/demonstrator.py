@@ -1,7 +1,7 @@
 """The demonstrator: an IDM + MOBIL driver with a randomised style, planning by lookahead rollout.
 
 Each plan is the demonstrator's own future: the road near the ego is copied
-(:func:`~meanfuser_policy.envs.sim_copy.copy_road_near`), the ego's copy is replaced by a
+(:func:`~meanfuser_policy.envs.sim_copy.copy_road_with_driver`), the ego's copy is replaced by a
 :class:`StyledIDMVehicle` with the episode's :class:`DriverStyle`, the copy is simulated 4 s at 10 Hz with
 every other vehicle reacting as it would, and the ego copy's poses at 0.5 s, ..., 4.0 s, in the current ego
 frame, are the plan. Because the plan is re-derived from the state actually reached, it is also the
@@ -19,9 +19,8 @@ import numpy as np
 from highway_env.vehicle.behavior import IDMVehicle
 
 from meanfuser_policy.envs.frames import world_to_ego_poses
-from meanfuser_policy.envs.road_queries import remaining_route
 from meanfuser_policy.envs.scenarios import SIMULATION_FREQUENCY
-from meanfuser_policy.envs.sim_copy import copy_road_near
+from meanfuser_policy.envs.sim_copy import copy_road_with_driver
 from meanfuser_policy.envs.tracker import PLAN_DT, PLAN_HORIZON_STEPS
 
 
@@ -114,19 +113,20 @@ class Demonstrator:
     def plan(self, env) -> np.ndarray:
         """The ``(8, 3)`` ego-frame plan from the env's current state; advances the lane-change memory."""
         ego = env.ego
-        road, ego_copy = copy_road_near(env.road, ego)
-        route = remaining_route(env.route, ego.lane_index) if env.route else None
         target = self._target_lane_index or ego.lane_index
-        if not road.network.get_lane(target).is_reachable_from(ego.position) and target[:2] != ego.lane_index[:2]:
+        if not env.road.network.get_lane(target).is_reachable_from(ego.position) and target[:2] != ego.lane_index[:2]:
             target = ego.lane_index
-        driver = StyledIDMVehicle(
-            road, ego_copy.position.copy(), heading=ego.heading, speed=ego.speed,
-            target_lane_index=target, route=route, timer=self._timer,
-        ).apply_style(self.style)
-        cap = env.sim.EXPERT_SPEED_CAP
-        if cap is not None:
-            driver.target_speed = min(driver.target_speed, cap)
-        road.vehicles[road.vehicles.index(ego_copy)] = driver
+
+        def make_driver(road, ego_copy) -> StyledIDMVehicle:
+            driver = StyledIDMVehicle(
+                road, ego_copy.position.copy(), heading=ego.heading, speed=ego.speed,
+                target_lane_index=target, route=env.remaining_route(), timer=self._timer,
+            ).apply_style(self.style)
+            if env.sim.EXPERT_SPEED_CAP is not None:
+                driver.target_speed = min(driver.target_speed, env.sim.EXPERT_SPEED_CAP)
+            return driver
+
+        road, driver = copy_road_with_driver(env, make_driver)
         memory = {}
 
         def remember(k: int) -> None:

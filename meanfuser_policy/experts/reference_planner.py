@@ -8,7 +8,7 @@ exact state available, the proposals are:
 2. every target speed in ``speed_fractions`` times the lane's speed limit (and the scenario's
    ``EXPERT_SPEED_CAP``),
 
-each rolled out 4 s on a copy of the road near the ego (:func:`~meanfuser_policy.envs.sim_copy.copy_road_near`)
+each rolled out 4 s on a copy of the road near the ego (:func:`~meanfuser_policy.envs.sim_copy.copy_road_with_driver`)
 with an IDM ego that keeps to its target lane, while the other vehicles react as in the real sim.
 
 Each rollout is scored like PDMS = NC * DAC * (5 TTC + 5 EP + 2 C) / 12 (DESIGN.md section 7):
@@ -28,9 +28,9 @@ import numpy as np
 from highway_env.vehicle.behavior import IDMVehicle
 
 from meanfuser_policy.envs.frames import world_to_ego_poses
-from meanfuser_policy.envs.road_queries import point_on_road, remaining_route
+from meanfuser_policy.envs.road_queries import point_on_road
 from meanfuser_policy.envs.scenarios import SIMULATION_FREQUENCY
-from meanfuser_policy.envs.sim_copy import copy_road_near
+from meanfuser_policy.envs.sim_copy import copy_road_with_driver
 from meanfuser_policy.envs.tracker import PLAN_DT, PLAN_HORIZON_STEPS
 
 
@@ -74,13 +74,13 @@ class ReferencePlanner:
 
     def _rollout(self, env, lane_index, speed: float) -> _Proposal:
         ego = env.ego
-        road, ego_copy = copy_road_near(env.road, ego)
-        route = remaining_route(env.route, ego.lane_index) if env.route else None
-        driver = IDMVehicle(
-            road, ego_copy.position.copy(), heading=ego.heading, speed=ego.speed,
-            target_lane_index=lane_index, target_speed=speed, route=route, enable_lane_change=False,
+        road, driver = copy_road_with_driver(
+            env,
+            lambda road, ego_copy: IDMVehicle(
+                road, ego_copy.position.copy(), heading=ego.heading, speed=ego.speed,
+                target_lane_index=lane_index, target_speed=speed, route=env.remaining_route(), enable_lane_change=False,
+            ),
         )
-        road.vehicles[road.vehicles.index(ego_copy)] = driver
         substeps = int(round(PLAN_DT * SIMULATION_FREQUENCY))
         poses = np.zeros((PLAN_HORIZON_STEPS, 3))
         off_road, min_ttc, progress = False, np.inf, 0.0
