@@ -101,6 +101,9 @@ def rollout_poses(road, vehicle, steps: int = PLAN_HORIZON_STEPS, on_step=None) 
 class Demonstrator:
     """Plans like an IDM + MOBIL driver of one :class:`DriverStyle`. Call :meth:`reset`, then :meth:`plan` every step."""
 
+    YIELD_SPEED_FACTORS = (1.0, 0.5, 0.0)
+    """Desired-speed factors tried in turn until the lookahead rollout is collision-free."""
+
     def __init__(self, style: DriverStyle | None = None) -> None:
         self.style = style or DriverStyle()
         self._target_lane_index = None
@@ -110,12 +113,9 @@ class Demonstrator:
         self._target_lane_index = env.ego.lane_index
         self._timer = None
 
-    def plan(self, env) -> np.ndarray:
-        """The ``(8, 3)`` ego-frame plan from the env's current state; advances the lane-change memory."""
+    def _rollout(self, env, target, speed_factor: float):
+        """One lookahead rollout with the desired speed scaled by ``speed_factor``."""
         ego = env.ego
-        target = self._target_lane_index or ego.lane_index
-        if not env.road.network.get_lane(target).is_reachable_from(ego.position) and target[:2] != ego.lane_index[:2]:
-            target = ego.lane_index
 
         def make_driver(road, ego_copy) -> StyledIDMVehicle:
             driver = StyledIDMVehicle(
@@ -124,6 +124,7 @@ class Demonstrator:
             ).apply_style(self.style)
             if env.sim.EXPERT_SPEED_CAP is not None:
                 driver.target_speed = min(driver.target_speed, env.sim.EXPERT_SPEED_CAP)
+            driver.target_speed *= speed_factor
             return driver
 
         road, driver = copy_road_with_driver(env, make_driver)
@@ -134,5 +135,26 @@ class Demonstrator:
                 memory.update(target=driver.target_lane_index, timer=driver.timer)
 
         poses = rollout_poses(road, driver, on_step=remember)
+        return poses, bool(driver.crashed), memory
+
+    def plan(self, env) -> np.ndarray:
+        """The ``(8, 3)`` ego-frame plan from the env's current state; advances the lane-change memory.
+
+        The driver looks before it goes: if its own 4 s rollout ends in a collision, it tries the
+        slower targets of :attr:`YIELD_SPEED_FACTORS` (down to stopping) and keeps the first that is
+        collision-free. IDM + MOBIL alone has no notion of yielding at a roundabout entry or crossing.
+        """
+        ego = env.ego
+        target = self._target_lane_index or ego.lane_index
+        if not env.road.network.get_lane(target).is_reachable_from(ego.position) and target[:2] != ego.lane_index[:2]:
+            target = ego.lane_index
+        first = None
+        for factor in self.YIELD_SPEED_FACTORS:
+            poses, crashed, memory = self._rollout(env, target, factor)
+            first = first or (poses, memory)
+            if not crashed:
+                break
+        else:  # every option collides: drive as the style says
+            poses, memory = first
         self._target_lane_index, self._timer = memory["target"], memory["timer"]
         return world_to_ego_poses(poses, ego.position, ego.heading)
