@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--episodes", type=int, default=50)
     p.add_argument("--experts", nargs="+", default=list(EXPERTS))
     p.add_argument("--scenarios", nargs="+", default=["highway", "merge", "roundabout", "intersection"])
-    p.add_argument("--skip", nargs="*", default=["reference:intersection"], help="expert:scenario cells to leave out")
+    p.add_argument("--skip", nargs="*", default=[], help="expert:scenario cells to leave out, e.g. reference:intersection (the slowest)")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--out", type=Path, default=Path("reports/experts_table.md"))
     args = p.parse_args(argv)
