@@ -85,3 +85,8 @@ def test_same_seed_same_rollout():
                 return np.stack(poses)
 
     np.testing.assert_array_equal(run(), run())
+
+
+def test_bad_tracker_gain_names_the_field():
+    with pytest.raises(ValueError, match=r"tracker.min_lookahead: expected >= 0, got -1"):
+        PlanTrackingEnv(tracker={"min_lookahead": -1.0})

@@ -161,10 +161,6 @@ class IntersectionScenario(_PlanTrackingScenario, IntersectionEnv):
         )
         return config
 
-    def _is_terminated(self) -> bool:
-        # The parent also ends on arrival; keep that, it is the scenario's goal.
-        return super()._is_terminated()
-
 
 SCENARIOS: dict[str, type] = {
     "highway": HighwayScenario,

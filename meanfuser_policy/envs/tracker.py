@@ -49,12 +49,20 @@ class TrackerGains:
     position_gain: float = 1.0
     """Feedback on the along-track position error [1/s^2]."""
 
+    def __post_init__(self) -> None:
+        for name in ("lookahead_time", "min_lookahead", "speed_gain", "position_gain"):
+            value = getattr(self, name)
+            if not value >= 0:
+                raise ValueError(f"tracker.{name}: expected >= 0, got {value}")
+        if self.lookahead_time == 0 and self.min_lookahead == 0:
+            raise ValueError("tracker: lookahead_time and min_lookahead are both 0; pure pursuit needs a lookahead point")
+
 
 def _hermite_path(poses: np.ndarray, per_segment: int) -> np.ndarray:
     """Points ``(per_segment * (N - 1) + 1, 2)`` of a cubic Hermite curve through ``poses`` ``(N, 3)``.
 
-    The tangents follow the poses' headings (scaled by the chord), so a lane change is followed as the
-    curve the plan describes rather than as 10 m chords, which pure pursuit would track with a lag.
+    The tangents follow the poses' headings (scaled by the chord), so between poses the tracked path
+    bends the way the plan's headings say instead of running along 10 m chords.
     """
     p0, p1 = poses[:-1, :2], poses[1:, :2]
     chord = np.linalg.norm(p1 - p0, axis=1, keepdims=True)
