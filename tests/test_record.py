@@ -72,6 +72,7 @@ def test_refuses_an_existing_dataset_and_resumes_the_missing_episodes(tiny, tmp_
         (["--split", "holdout"], "split: got 'holdout'"),
         (["--episodes", "0"], "--episodes: expected >= 1"),
         (["--perturb-prob", "2"], "perturb_prob: expected a probability"),
+        (["--scenario-config", "[4]"], "--scenario-config: expected a JSON object"),
     ],
 )
 def test_bad_arguments_get_a_clear_error(tmp_path, argv, message):

@@ -9,7 +9,7 @@ Never loses data:
 - each episode is saved as soon as it is done; Ctrl-C or SIGTERM stops the run and finalizes the
   dataset, so every completed episode stays readable, and ``--resume`` continues from there.
 
-Per-episode metadata (scenario, seed, split, demonstrator style, crash/off-road, perturbed steps) goes to
+Per-episode metadata (scenario, seed, split, demonstrator style, crash/off-road, perturbed steps, env config) goes to
 ``meta/meanfuser_episodes.jsonl`` beside LeRobot's own metadata; the scenario is also the frame's ``task``.
 """
 
@@ -139,7 +139,7 @@ def record(
                 "episode_index": episode_index, "scenario": record_.scenario, "seed": record_.seed,
                 "split": split_of_seed(record_.seed), "style": record_.style.as_dict(), "frames": len(record_.frames),
                 "steps": record_.steps, "crashed": record_.crashed, "off_road": record_.off_road,
-                "perturbed_steps": record_.perturbed_steps,
+                "perturbed_steps": record_.perturbed_steps, "env_config": env_config,
             }
             with meta_path.open("a") as f:
                 f.write(json.dumps(line) + "\n")
@@ -167,6 +167,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="worker processes")
     p.add_argument("--duration", type=float, default=None, help="episode time limit [s]; default per scenario")
     p.add_argument("--perturb-prob", type=float, default=PerturbationConfig.prob, help="per-step probability of a perturbation")
+    p.add_argument(
+        "--scenario-config", type=json.loads, default={},
+        help='highway-env overrides as JSON, e.g. \'{"lanes_count": 4, "vehicles_density": 1.5}\'',
+    )
     p.add_argument("--bev-height", type=int, default=BevSpec.height_px)
     p.add_argument("--bev-width", type=int, default=BevSpec.width_px)
     p.add_argument("--resume", action="store_true", help="append the missing episodes to an existing dataset")
@@ -181,7 +185,12 @@ def main(argv: list[str] | None = None) -> dict:
         raise SystemExit(f"--episodes: expected >= 1, got {args.episodes}")
     if args.resume and args.overwrite:
         raise SystemExit("--resume and --overwrite: choose one")
-    env_config = {"duration": args.duration, "bev": {"height_px": args.bev_height, "width_px": args.bev_width}}
+    if not isinstance(args.scenario_config, dict):
+        raise SystemExit(f"--scenario-config: expected a JSON object, got {args.scenario_config!r}")
+    env_config = {
+        "duration": args.duration, "scenario_config": args.scenario_config,
+        "bev": {"height_px": args.bev_height, "width_px": args.bev_width},
+    }
     try:
         summary = record(
             root=args.root, repo_id=args.repo_id or f"local/{args.root.name}", scenarios=args.scenarios,
