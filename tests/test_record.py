@@ -143,3 +143,26 @@ def test_two_workers_write_the_same_data_as_one(tmp_path):
     for i in range(len(a)):
         torch.testing.assert_close(a[i]["action"], b[i]["action"], rtol=0, atol=0)
         torch.testing.assert_close(a[i]["observation.images.bev"], b[i]["observation.images.bev"], rtol=0, atol=0)
+
+
+def test_hard_kill_keeps_the_flushed_episodes_readable_and_resumable(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    root = tmp_path / "killed"
+    argv = [sys.executable, "-m", "meanfuser_policy.data.record", "--root", str(root), "--episodes", "6", "--duration", "5"]
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    deadline = time.time() + 120
+    while not (root / "meta" / "episodes").exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    time.sleep(0.3)  # somewhere inside the next episode
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    survived = load(root).num_episodes
+    assert 1 <= survived <= 6
+    record(root, "local/killed", ["highway"], episodes=6, env_config={"duration": 5.0}, resume=True)
+    assert load(root).num_episodes == 6
+    assert [m["seed"] for m in read_episode_metadata(root)] == list(range(6))

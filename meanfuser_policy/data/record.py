@@ -6,8 +6,10 @@ the same arguments give the same dataset whatever the number of workers.
 Never loses data:
 - it refuses to write into an existing dataset directory unless ``--resume`` (append the episodes not
   recorded yet, identified by scenario and seed) or ``--overwrite`` (delete it first) is given;
-- each episode is saved as soon as it is done; Ctrl-C or SIGTERM stops the run and finalizes the
-  dataset, so every completed episode stays readable, and ``--resume`` continues from there.
+- the dataset is finalized after every ``--flush-every`` episodes (default 1: about 0.2 s each) and
+  reopened with ``LeRobotDataset.resume``, so even a hard kill (SIGKILL, a session that ends) leaves every
+  flushed episode readable; Ctrl-C or SIGTERM finalizes at once. ``--resume`` then continues, taking
+  the recorded episodes from the dataset itself and trimming the metadata file to match.
 
 Per-episode metadata (scenario, seed, split, demonstrator style, crash/off-road, perturbed steps, env config) goes to
 ``meta/meanfuser_episodes.jsonl`` beside LeRobot's own metadata; the scenario is also the frame's ``task``.
@@ -52,10 +54,33 @@ def read_episode_metadata(root: Path) -> list[dict]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 
 
+def recorded_episodes(repo_id: str, root: Path) -> set[tuple[str, int]]:
+    """``(scenario, seed)`` of every episode a finalized dataset holds, read from its frames."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset(repo_id, root=root)
+    tasks = {int(i): name for name, i in ds.meta.tasks["task_index"].items()}
+    table = ds.hf_dataset.select_columns(["episode_index", META_SEED, "task_index"]).with_format("numpy")[:]
+    first = np.unique(table["episode_index"], return_index=True)[1]
+    return {(tasks[int(table["task_index"][i])], int(np.ravel(table[META_SEED][i])[0])) for i in first}
+
+
+def _reconcile_metadata(root: Path, present: set[tuple[str, int]]) -> set[tuple[str, int]]:
+    """Keep the metadata lines of episodes the dataset holds (and of episodes that had no frame)."""
+    lines = [m for m in read_episode_metadata(root) if (m["scenario"], m["seed"]) in present or m["episode_index"] is None]
+    path = Path(root) / EPISODES_META_FILE
+    path.write_text("".join(json.dumps(m) + "\n" for m in lines))
+    return present | {(m["scenario"], m["seed"]) for m in lines}
+
+
 def _open_dataset(repo_id: str, root: Path, spec: BevSpec, resume: bool, overwrite: bool):
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     if root.exists() and overwrite:
+        shutil.rmtree(root)
+    if root.exists() and resume and not (root / "meta" / "episodes").exists():
+        # Created, then stopped before its first episode was finalized: nothing in it can be read.
+        logger.warning("--resume: %s holds no finished episode; starting it anew", root)
         shutil.rmtree(root)
     if root.exists():
         if not resume:
@@ -100,18 +125,24 @@ def record(
     overwrite: bool = False,
     env_config: dict | None = None,
     perturbation: PerturbationConfig | None = None,
+    flush_every: int = 1,
 ) -> dict:
     """Record ``episodes`` episodes of each scenario; returns a summary (frames, time, frames per second)."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
     for scenario in scenarios:
         if scenario not in SCENARIOS:
             raise ValueError(f"--scenarios: got {scenario!r}, expected some of {sorted(SCENARIOS)}")
     if workers < 1:
         raise ValueError(f"--workers: expected >= 1, got {workers}")
+    if flush_every < 1:
+        raise ValueError(f"--flush-every: expected >= 1 episodes, got {flush_every}")
     env_config = dict(env_config or {})
     spec = BevSpec(**env_config.get("bev", {}))
     root = Path(root)
     dataset = _open_dataset(repo_id, root, spec, resume, overwrite)
-    done = {(m["scenario"], m["seed"]) for m in read_episode_metadata(root)}
+    existed = dataset.meta.total_episodes > 0
+    done = _reconcile_metadata(root, recorded_episodes(repo_id, root)) if existed else set()
     jobs = [
         (scenario, seed, env_config, perturbation)
         for seed in split_seeds(split, first_episode, episodes)
@@ -122,6 +153,7 @@ def record(
     meta_path = root / EPISODES_META_FILE
     meta_path.parent.mkdir(parents=True, exist_ok=True)
     frames = 0
+    unflushed = 0  # episodes saved since the last finalize
     start = time.perf_counter()
     previous_sigterm = signal.signal(signal.SIGTERM, signal.default_int_handler)
     pool = mp.get_context("spawn").Pool(workers) if workers > 1 else None
@@ -141,8 +173,13 @@ def record(
                 "steps": record_.steps, "crashed": record_.crashed, "off_road": record_.off_road,
                 "perturbed_steps": record_.perturbed_steps, "env_config": env_config,
             }
-            with meta_path.open("a") as f:
-                f.write(json.dumps(line) + "\n")
+            # The line goes first: a kill before the flush leaves an extra line, which --resume trims.
+            _append_lines(meta_path, [line])
+            unflushed += bool(record_.frames)
+            if unflushed >= flush_every:
+                dataset.finalize()
+                dataset = LeRobotDataset.resume(repo_id, root=root)
+                unflushed = 0
     except KeyboardInterrupt:
         logger.warning("interrupted: finalizing the %d episodes recorded so far; rerun with --resume to continue", dataset.meta.total_episodes)
     finally:
@@ -154,6 +191,11 @@ def record(
         dataset.finalize()
     elapsed = time.perf_counter() - start
     return {"episodes": len(jobs), "frames": frames, "seconds": elapsed, "frames_per_second": frames / max(elapsed, 1e-9)}
+
+
+def _append_lines(path: Path, lines: list[dict]) -> None:
+    with path.open("a") as f:
+        f.writelines(json.dumps(line) + "\n" for line in lines)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -173,6 +215,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--bev-height", type=int, default=BevSpec.height_px)
     p.add_argument("--bev-width", type=int, default=BevSpec.width_px)
+    p.add_argument("--flush-every", type=int, default=1, help="finalize the dataset after this many episodes (hard-kill safety)")
     p.add_argument("--resume", action="store_true", help="append the missing episodes to an existing dataset")
     p.add_argument("--overwrite", action="store_true", help="delete an existing dataset first")
     return p
@@ -196,7 +239,7 @@ def main(argv: list[str] | None = None) -> dict:
             root=args.root, repo_id=args.repo_id or f"local/{args.root.name}", scenarios=args.scenarios,
             episodes=args.episodes, split=args.split, first_episode=args.first_episode, workers=args.workers,
             resume=args.resume, overwrite=args.overwrite, env_config=env_config,
-            perturbation=PerturbationConfig(prob=args.perturb_prob),
+            perturbation=PerturbationConfig(prob=args.perturb_prob), flush_every=args.flush_every,
         )
     except (ValueError, FileExistsError) as err:
         raise SystemExit(f"meanfuser-record: {err}") from err
