@@ -1,0 +1,1 @@
+"""Closed-loop evaluation: NAVSIM-style metrics on the executed trajectory and on the proposals."""
