@@ -23,7 +23,8 @@ into highway-env ``ContinuousAction`` commands for five 10 Hz simulation steps.
 of the ``N = max_other_vehicles`` nearest vehicles with ``others_mask (T, N)``, and the scalars
 ``crashed``, ``off_road``, ``goal_reached`` (the scenario's own end: merge passed, intersection exit
 reached), ``time`` [s], ``scenario``, and ``substeps_valid (T,)`` (False after an early end; those
-records repeat the last valid one).
+records repeat the last valid one). ``reset`` returns the same keys with only the first sub-step valid:
+the initial state, so an episode's 10 Hz trajectory is the reset record followed by every valid sub-step.
 """
 
 from __future__ import annotations
@@ -125,7 +126,8 @@ class PlanTrackingEnv(gym.Env):
         self._acceleration = 0.0
         self._yaw_rate = 0.0
         self.tracker = PlanTracker(self.ego.LENGTH, self._gains)
-        return self._observe(), {"scenario": self.scenario, "time": 0.0}
+        # The same keys and shapes as a step's info, with only the first sub-step valid: the state at reset.
+        return self._observe(), self._info([self._record_substep()], goal_reached=False)
 
     def step(self, action):
         plan = validate_plan(action)
@@ -148,11 +150,16 @@ class PlanTrackingEnv(gym.Env):
                 break
         self.time += PLAN_DT
         truncated = not terminated and self.time >= self.config["duration"] - 1e-9
+        goal_reached = terminated and sim_terminated and not ego.crashed and ego.on_road
+        return self._observe(), 0.0, terminated, truncated, self._info(records, goal_reached)
+
+    def _info(self, records: list[dict], goal_reached: bool) -> dict:
         info = self._stack_records(records)
-        off_road = not ego.on_road
-        goal_reached = bool(terminated and sim_terminated and not ego.crashed and not off_road)
-        info.update(crashed=bool(ego.crashed), off_road=off_road, goal_reached=goal_reached, time=self.time, scenario=self.scenario)
-        return self._observe(), 0.0, terminated, truncated, info
+        info.update(
+            crashed=bool(self.ego.crashed), off_road=bool(not self.ego.on_road), goal_reached=bool(goal_reached),
+            time=self.time, scenario=self.scenario,
+        )
+        return info
 
     def render(self) -> np.ndarray:
         return render_bev_image(self.road, self.ego, self.bev_spec, self.config["bev_supersample"])
