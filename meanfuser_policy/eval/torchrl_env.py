@@ -22,6 +22,7 @@ from torchrl.envs.gym_like import default_info_dict_reader
 
 from meanfuser_policy.envs.plan_tracking_env import SCENARIO_DURATIONS, SUBSTEPS, PlanTrackingEnv
 from meanfuser_policy.envs.tracker import PLAN_DT
+from meanfuser_policy.eval.privileged import PrivilegedPlans
 
 
 def info_specs(max_other_vehicles: int) -> Composite:
@@ -77,23 +78,30 @@ class NumpyInfo(gym.Wrapper):
         return obs, reward, terminated, truncated, self._convert(info)
 
 
-def make_base_env(scenario: str, env_config: dict | None = None, device: str = "cpu") -> GymWrapper:
-    """One ``GymWrapper`` around a :class:`PlanTrackingEnv` with the info reader attached."""
+def make_base_env(scenario: str, env_config: dict | None = None, device: str = "cpu", privileged: bool = True) -> GymWrapper:
+    """One ``GymWrapper`` around a :class:`PlanTrackingEnv` with the info reader attached.
+
+    ``privileged`` adds the experts' plans and the reference progress (:class:`PrivilegedPlans`, about
+    0.2-0.3 s a step on 2 cores); the evaluation needs them for EP, coverage and the reference policies.
+    """
     config = {**(env_config or {}), "scenario": scenario}
     gym_env = PlanTrackingEnv(config)
-    env = GymWrapper(NumpyInfo(gym_env), device=device)
+    wrapped = NumpyInfo(PrivilegedPlans(gym_env) if privileged else gym_env)
+    env = GymWrapper(wrapped, device=device)
     reader = default_info_dict_reader(list(INFO_KEYS), spec=info_specs(gym_env.config["max_other_vehicles"]))
     env.set_info_dict_reader(reader)
     return env
 
 
-def make_env(scenario: str, env_config: dict | None = None, num_workers: int = 1, device: str = "cpu") -> TransformedEnv:
+def make_env(
+    scenario: str, env_config: dict | None = None, num_workers: int = 1, device: str = "cpu", privileged: bool = True
+) -> TransformedEnv:
     """The evaluation env: ``num_workers`` > 1 runs that many copies in a ``ParallelEnv``.
 
     NOTE: ``ParallelEnv`` starts processes; call it under ``if __name__ == "__main__":``.
     """
     duration = (env_config or {}).get("duration") or SCENARIO_DURATIONS[scenario]
-    create = functools.partial(make_base_env, scenario, env_config, device)
+    create = functools.partial(make_base_env, scenario, env_config, device, privileged)
     base = ParallelEnv(num_workers, create) if num_workers > 1 else create()
     max_steps = int(round(duration / PLAN_DT))
     return TransformedEnv(base, Compose(StepCounter(max_steps=max_steps), InitTracker()))

@@ -130,6 +130,10 @@ class ReferencePlanner:
 
     def plan(self, env) -> np.ndarray:
         """The ``(8, 3)`` ego-frame plan of the best proposal."""
+        return self.plan_with_progress(env)[0]
+
+    def plan_with_progress(self, env) -> tuple[np.ndarray, float]:
+        """The best proposal's plan and its 4 s progress [m]: the normaliser of ego progress (EP)."""
         proposals = self.proposals(env)
         scores = self.score(proposals)
         current = env.ego.lane_index
@@ -139,4 +143,4 @@ class ReferencePlanner:
         if scores[best] < scores[best_keep] + self.config.lane_change_margin:
             best = best_keep
         ego = env.ego
-        return world_to_ego_poses(proposals[best].poses, ego.position, ego.heading)
+        return world_to_ego_poses(proposals[best].poses, ego.position, ego.heading), float(proposals[best].progress)
