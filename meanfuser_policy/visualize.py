@@ -46,3 +46,46 @@ def save_scene_grid(frames: list[dict], spec: BevSpec, path: Path) -> Path:
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+def _draw_frame(frame: dict, spec: BevSpec, scale: int = 4):
+    """PIL image of a BEV frame, upscaled, with the proposals (thin) and the chosen plan (thick) drawn."""
+    from PIL import Image, ImageDraw
+
+    image = Image.fromarray(frame["image"]).resize((spec.width_px * scale, spec.height_px * scale), Image.NEAREST)
+    draw = ImageDraw.Draw(image)
+
+    def line(plan: np.ndarray, color: tuple, width: int) -> None:
+        px = spec.ego_to_pixels(np.concatenate([np.zeros((1, 2)), plan[:, :2]], axis=0)) * scale
+        draw.line([tuple(p) for p in px], fill=color, width=width)
+
+    for proposal in frame.get("proposals") if frame.get("proposals") is not None else []:
+        line(proposal, (255, 200, 0), 1)
+    line(frame["plan"], (255, 59, 48), 3)
+    return image
+
+
+def save_plan_snapshots(frames: list[dict], spec: BevSpec, path: Path, title: str, count: int = 6) -> Path:
+    """A row of BEV frames of one rollout with the chosen plan (red) and the proposals (yellow)."""
+    picks = np.linspace(0, len(frames) - 1, min(count, len(frames))).astype(int)
+    fig, axes = plt.subplots(1, len(picks), figsize=(1.9 * len(picks), 3.6), squeeze=False)
+    for ax, i in zip(axes[0], picks):
+        ax.imshow(_draw_frame(frames[i], spec))
+        ax.set_title(f"t = {0.5 * i:.1f} s", fontsize=8)
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def save_plan_gif(frames: list[dict], spec: BevSpec, path: Path) -> Path:
+    """An animation of one rollout (2 frames per second of driving, played at 4 fps)."""
+    images = [_draw_frame(f, spec) for f in frames]
+    path = Path(path)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=250, loop=0)
+    return path

@@ -90,3 +90,14 @@ def test_same_seed_same_rollout():
 def test_bad_tracker_gain_names_the_field():
     with pytest.raises(ValueError, match=r"tracker.min_lookahead: expected >= 0, got -1"):
         PlanTrackingEnv(tracker={"min_lookahead": -1.0})
+
+
+def test_episode_seeds_are_used_in_turn_then_refused():
+    env = PlanTrackingEnv(scenario="highway", episode_seeds=[7, 9])
+    _, info = env.reset()
+    assert info["episode_seed"] == 7 and env.reset()[1]["episode_seed"] == 9
+    reference = PlanTrackingEnv(scenario="highway")
+    reference.reset(seed=9)
+    assert np.allclose(env.ego.position, reference.ego.position)
+    with pytest.raises(RuntimeError, match="all 2 episode_seeds are used up"):
+        env.reset()

@@ -39,3 +39,13 @@ def test_round_trip_world_ego_world():
 
 def test_map_frame_flips_y_and_heading():
     assert world_to_map_poses(np.array([1.0, 2.0, 0.3])) == pytest.approx([1.0, -2.0, -0.3])
+
+
+def test_ego_to_map_agrees_with_the_world_round_trip():
+    from meanfuser_policy.envs.frames import ego_to_map_poses
+
+    ego_world, heading = np.array([5.0, 3.0]), 0.4
+    plan = np.array([[10.0, 1.0, 0.1], [20.0, 3.0, 0.2]])
+    via_world = world_to_map_poses(ego_to_world_poses(plan, ego_world, heading))
+    ego_map = world_to_map_poses(np.array([*ego_world, heading]))
+    assert ego_to_map_poses(plan, ego_map) == pytest.approx(via_world)

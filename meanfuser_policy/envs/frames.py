@@ -75,3 +75,16 @@ def box_corners(center: np.ndarray, heading: float, length: float, width: float)
     side = np.array([-s, c]) * width / 2
     center = np.asarray(center, dtype=np.float64)
     return np.stack([center + fwd + side, center + fwd - side, center - fwd - side, center - fwd + side])
+
+
+def ego_to_map_poses(poses: np.ndarray, ego_map_pose: np.ndarray) -> np.ndarray:
+    """Ego-frame poses ``(..., 3)`` to the map frame, given the ego's map-frame pose ``(3,)``.
+
+    Both frames are right-handed, so this is a plain rotation by the ego heading and a shift.
+    """
+    poses = np.asarray(poses, dtype=np.float64)
+    x0, y0, h = ego_map_pose
+    c, s = np.cos(h), np.sin(h)
+    x = x0 + poses[..., 0] * c - poses[..., 1] * s
+    y = y0 + poses[..., 0] * s + poses[..., 1] * c
+    return np.stack([x, y, wrap_angle(poses[..., 2] + h)], axis=-1)

@@ -21,7 +21,7 @@ into highway-env ``ContinuousAction`` commands for five 10 Hz simulation steps.
 ``ego_corners_on_road (T, 4)``, ``lane_id (T,)``, ``lane_lateral_offset (T,)`` [m, left positive],
 ``distance_travelled (T,)`` [m since reset], ``others (T, N, 6)`` = x, y, heading, speed, length, width
 of the ``N = max_other_vehicles`` nearest vehicles with ``others_mask (T, N)``, and the scalars
-``crashed``, ``off_road``, ``goal_reached`` (the scenario's own end: merge passed, intersection exit
+``crashed``, ``off_road``, ``episode_seed`` (-1 if unseeded), ``goal_reached`` (the scenario's own end: merge passed, intersection exit
 reached), ``time`` [s], ``scenario``, and ``substeps_valid (T,)`` (False after an early end; those
 records repeat the last valid one). ``reset`` returns the same keys with only the first sub-step valid:
 the initial state, so an episode's 10 Hz trajectory is the reset record followed by every valid sub-step.
@@ -72,6 +72,7 @@ class PlanTrackingEnv(gym.Env):
             "bev_supersample": 2,  # rendering supersampling factor
             "max_other_vehicles": 24,  # vehicles reported in info["others"]
             "tracker": {},  # TrackerGains fields
+            "episode_seeds": None,  # seeds used in turn by resets without a seed (e.g. a collector's), then an error
         }
 
     def __init__(self, config: dict | None = None, render_mode: str | None = "rgb_array", **kwargs: Any) -> None:
@@ -104,6 +105,8 @@ class PlanTrackingEnv(gym.Env):
         self.action_space = spaces.Box(-np.inf, np.inf, (PLAN_HORIZON_STEPS, 3), np.float32)
         self.route: list = []
         self.time = 0.0
+        self.episode_seed: int | None = None
+        self._seed_queue = list(self.config["episode_seeds"] or [])
 
     # ----------------------------------------------------------------------------------------------
     @property
@@ -115,6 +118,11 @@ class PlanTrackingEnv(gym.Env):
         return self.sim.road
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is None and self.config["episode_seeds"] is not None:
+            if not self._seed_queue:
+                raise RuntimeError(f"PlanTrackingEnv: all {len(self.config['episode_seeds'])} episode_seeds are used up")
+            seed = int(self._seed_queue.pop(0))
+        self.episode_seed = seed
         super().reset(seed=seed)
         self.sim.reset(seed=seed, options=options)
         self.ego.color = VehicleGraphics.EGO_COLOR
@@ -157,7 +165,7 @@ class PlanTrackingEnv(gym.Env):
         info = self._stack_records(records)
         info.update(
             crashed=bool(self.ego.crashed), off_road=bool(not self.ego.on_road), goal_reached=bool(goal_reached),
-            time=self.time, scenario=self.scenario,
+            time=self.time, scenario=self.scenario, episode_seed=-1 if self.episode_seed is None else self.episode_seed,
         )
         return info
 

@@ -46,6 +46,7 @@ def info_specs(max_other_vehicles: int) -> Composite:
             "off_road": Binary(n=1, shape=(1,), dtype=boolean),
             "goal_reached": Binary(n=1, shape=(1,), dtype=boolean),
             "time": Unbounded((1,), dtype=f32),
+            "episode_seed": Unbounded((1,), dtype=torch.int64),
         },
         shape=(),
     )
@@ -94,14 +95,25 @@ def make_base_env(scenario: str, env_config: dict | None = None, device: str = "
 
 
 def make_env(
-    scenario: str, env_config: dict | None = None, num_workers: int = 1, device: str = "cpu", privileged: bool = True
+    scenario: str, env_config: dict | None = None, num_workers: int = 1, device: str = "cpu", privileged: bool = True,
+    episode_seeds: list[int] | None = None,
 ) -> TransformedEnv:
     """The evaluation env: ``num_workers`` > 1 runs that many copies in a ``ParallelEnv``.
 
+    ``episode_seeds`` are dealt to the workers round-robin (worker i gets ``seeds[i::num_workers]``) and
+    used by their resets in turn, so a collector's automatic resets run exactly those episodes.
+
     NOTE: ``ParallelEnv`` starts processes; call it under ``if __name__ == "__main__":``.
     """
-    duration = (env_config or {}).get("duration") or SCENARIO_DURATIONS[scenario]
-    create = functools.partial(make_base_env, scenario, env_config, device, privileged)
-    base = ParallelEnv(num_workers, create) if num_workers > 1 else create()
+    env_config = dict(env_config or {})
+    duration = env_config.get("duration") or SCENARIO_DURATIONS[scenario]
+
+    def create(worker: int):
+        config = dict(env_config)
+        if episode_seeds is not None:
+            config["episode_seeds"] = list(episode_seeds[worker::num_workers])
+        return functools.partial(make_base_env, scenario, config, device, privileged)
+
+    base = ParallelEnv(num_workers, [create(i) for i in range(num_workers)]) if num_workers > 1 else create(0)()
     max_steps = int(round(duration / PLAN_DT))
     return TransformedEnv(base, Compose(StepCounter(max_steps=max_steps), InitTracker()))

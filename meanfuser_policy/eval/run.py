@@ -1,0 +1,205 @@
+"""Closed-loop evaluation in TorchRL collectors: ``python -m meanfuser_policy.eval.run --policy reference``.
+
+For each scenario the held-out test seeds (``datasets/README.md``) are dealt to ``--workers`` envs of a
+``ParallelEnv`` and driven by a TorchRL ``Collector``. Every finished episode is scored
+(:mod:`meanfuser_policy.eval.episode_metrics`) and appended to ``<out>/<scenario>.jsonl`` at once, so an
+interrupted run keeps its episodes and a rerun skips them. At the end ``<out>/summary.json`` (means with
+95 % intervals), ``<out>/summary.md`` and pictures (``<out>/<scenario>_snapshots.png``: BEV frames with the
+chosen plan and the proposals; ``<out>/<scenario>_rollout.gif``) are written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torchrl.collectors import Collector
+from tqdm import tqdm
+
+from meanfuser_policy import registry
+from meanfuser_policy.data.splits import split_seeds
+from meanfuser_policy.envs.frames import ego_to_map_poses
+from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, SCENARIO_DURATIONS
+from meanfuser_policy.eval.episode_metrics import EpisodeTrajectory, episode_metrics
+from meanfuser_policy.eval.policies import ACTION, PROPOSALS, validate_policy_output
+from meanfuser_policy.eval.privileged import DEMONSTRATOR_PLAN, REFERENCE_PROGRESS
+from meanfuser_policy.eval.proposal_metrics import diversity, min_l2
+from meanfuser_policy.eval.summary import summarize, write_summary
+from meanfuser_policy.eval.torchrl_env import INFO_KEYS, make_env
+
+logger = logging.getLogger(__name__)
+
+SPARE_SEEDS = 2
+"""Extra seeds per worker: a collector resets a finished env once more than the run needs."""
+SNAPSHOT_EPISODES = 1
+"""Episodes per scenario whose frames are kept for the pictures."""
+
+
+class CheckedPolicy(TensorDictModuleBase):
+    """Runs a policy and refuses malformed plans (:func:`validate_policy_output`) before the env sees them."""
+
+    def __init__(self, policy: TensorDictModuleBase) -> None:
+        super().__init__()
+        self.policy = policy
+        self.in_keys = list(policy.in_keys)
+        self.out_keys = list(policy.out_keys)
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        td = self.policy(td)
+        validate_policy_output(td)
+        return td
+
+
+@dataclass
+class _Episode:
+    seed: int
+    traj: EpisodeTrajectory = field(default_factory=EpisodeTrajectory)
+    plans_map: list = field(default_factory=list)
+    reference_progress: list = field(default_factory=list)
+    diversity: list = field(default_factory=list)
+    min_l2: list = field(default_factory=list)
+    frames: list = field(default_factory=list)
+    keep: bool = False  # keep frames for the pictures
+
+
+def _info(td: TensorDictBase) -> dict:
+    return {key: td[key].cpu().numpy() for key in INFO_KEYS}
+
+
+def _record_step(episode: _Episode, td: TensorDictBase, keep_frames: bool) -> None:
+    """Add one collected step (root = state at plan time, ``next`` = the step's outcome)."""
+    info = _info(td)
+    start = info["ego_pose"][info["substeps_valid"]][-1]
+    plan = td[ACTION].cpu().numpy().astype(np.float64)
+    episode.plans_map.append(np.concatenate([start[None], ego_to_map_poses(plan, start)]))
+    episode.reference_progress.append(float(td[REFERENCE_PROGRESS].reshape(-1)[0]))
+    proposals = td.get(PROPOSALS, None)
+    if proposals is not None:
+        props = proposals.cpu().numpy().astype(np.float64)
+        episode.diversity.append(diversity(props))
+        episode.min_l2.append(min_l2(props, td[DEMONSTRATOR_PLAN].cpu().numpy()))
+    if keep_frames:
+        episode.frames.append({"image": td[OBS_BEV].cpu().numpy(), "plan": plan, "proposals": None if proposals is None else props})
+    episode.traj.add(_info(td["next"]))
+
+
+def _finish(episode: _Episode, duration: float) -> dict:
+    row = {"seed": episode.seed, **episode_metrics(episode.traj, episode.reference_progress, duration, episode.plans_map)}
+    if episode.diversity:
+        row["mean_diversity"] = float(np.mean(episode.diversity))
+        row["mean_m_dp"] = row["mean_diversity"] * row["mean_pdms"]
+        row["min_l2_per_step"] = [float(x) for x in episode.min_l2]
+    return row
+
+
+def evaluate_scenario(
+    policy_name: str, scenario: str, seeds: list[int], spare: list[int], out: Path, workers: int = 1,
+    env_config: dict | None = None,
+) -> list[dict]:
+    """Run the episodes of ``seeds`` not yet in ``<out>/<scenario>.jsonl``; returns every row of that file."""
+    path = out / f"{scenario}.jsonl"
+    rows = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    todo = [s for s in seeds if s not in {r["seed"] for r in rows}]
+    if not todo:
+        return rows
+    workers = max(1, min(workers, len(todo)))
+    env_config = dict(env_config or {})
+    duration = env_config.get("duration") or SCENARIO_DURATIONS[scenario]
+    env = make_env(scenario, env_config, num_workers=workers, episode_seeds=_deal(todo, spare, workers))
+    policy = CheckedPolicy(registry.make_policy(policy_name))
+    collector = Collector(env, policy, frames_per_batch=8 * workers, total_frames=-1)
+    current: dict[int, _Episode] = {}
+    remaining = set(todo)
+    snapshots_left = SNAPSHOT_EPISODES
+    progress = tqdm(total=len(todo), desc=f"{policy_name} / {scenario}", unit="ep")
+    try:
+        with path.open("a") as f:
+            for batch in collector:
+                batch = batch.reshape(workers, -1) if workers > 1 else batch.unsqueeze(0)
+                for w in range(workers):
+                    for td in batch[w].unbind(0):
+                        if bool(td["is_init"].reshape(-1)[0]) or w not in current:
+                            seed = int(td["episode_seed"].reshape(-1)[0])
+                            keep = snapshots_left > 0 and seed in remaining
+                            snapshots_left -= keep
+                            current[w] = _Episode(seed=seed, keep=keep)
+                            current[w].traj.add(_info(td), is_reset=True)
+                        episode = current[w]
+                        _record_step(episode, td, episode.keep)
+                        if bool(td["next", "done"].reshape(-1)[0]):
+                            if episode.seed in remaining:
+                                row = _finish(episode, duration)
+                                f.write(json.dumps(row) + "\n")
+                                f.flush()
+                                rows.append(row)
+                                remaining.discard(episode.seed)
+                                progress.update()
+                                if episode.frames:
+                                    _save_pictures(episode, out / scenario, policy_name)
+                            del current[w]
+                if not remaining:
+                    break
+    finally:
+        progress.close()
+        collector.shutdown()
+    return rows
+
+
+def _deal(todo: list[int], spare: list[int], workers: int) -> list[int]:
+    """Order seeds so that worker i gets ``todo[i::workers]`` followed by its spare seeds."""
+    per_worker = [todo[i::workers] + spare[i * SPARE_SEEDS : (i + 1) * SPARE_SEEDS] for i in range(workers)]
+    longest = max(len(p) for p in per_worker)
+    dealt = []
+    for k in range(longest):
+        for p in per_worker:
+            dealt.append(p[k] if k < len(p) else spare[-1])
+    return dealt
+
+
+def _save_pictures(episode: _Episode, prefix: Path, policy_name: str) -> None:
+    from meanfuser_policy.envs.bev import BevSpec
+    from meanfuser_policy.visualize import save_plan_gif, save_plan_snapshots
+
+    spec = BevSpec()
+    save_plan_snapshots(episode.frames, spec, Path(f"{prefix}_snapshots.png"), f"{policy_name}, seed {episode.seed}")
+    save_plan_gif(episode.frames, spec, Path(f"{prefix}_rollout.gif"))
+
+
+def main(argv: list[str] | None = None) -> dict:
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--policy", default="reference", help=f"registered policy name ({', '.join(registry.list_policies())})")
+    p.add_argument("--scenarios", nargs="+", default=["highway", "merge"])
+    p.add_argument("--episodes", type=int, default=100, help="episodes per scenario")
+    p.add_argument("--split", default="test", help="seed range (datasets/README.md); checkpoint selection uses val")
+    p.add_argument("--first-episode", type=int, default=0)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--duration", type=float, default=None, help="episode time limit [s]; default per scenario")
+    p.add_argument("--out", type=Path, default=None, help="default outputs/eval/<policy>")
+    args = p.parse_args(argv)
+    if args.episodes < 1:
+        raise SystemExit(f"--episodes: expected >= 1, got {args.episodes}")
+    if args.policy not in registry.list_policies():
+        raise SystemExit(f"--policy: unknown {args.policy!r}; registered: {registry.list_policies()}")
+    out = args.out or Path("outputs/eval") / args.policy
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = split_seeds(args.split, args.first_episode, args.episodes)
+    spare = split_seeds(args.split, args.first_episode + args.episodes, SPARE_SEEDS * args.workers)
+    results = {}
+    for scenario in args.scenarios:
+        rows = evaluate_scenario(args.policy, scenario, seeds, spare, out, args.workers, {"duration": args.duration})
+        results[scenario] = summarize([r for r in rows if r["seed"] in set(seeds)])
+    write_summary(results, args.policy, out)
+    print((out / "summary.md").read_text())
+    return results
+
+
+if __name__ == "__main__":
+    main()
