@@ -1,5 +1,7 @@
 import json
 
+import torch
+
 from meanfuser_policy.data.splits import split_seeds
 from meanfuser_policy.eval.run import main
 
@@ -15,3 +17,29 @@ def test_evaluation_command_writes_episodes_summary_and_pictures_and_resumes(tmp
     assert (tmp_path / "highway_snapshots.png").stat().st_size > 0 and (tmp_path / "highway_rollout.gif").stat().st_size > 0
     main(argv)  # finished episodes are not run again
     assert len((tmp_path / "highway.jsonl").read_text().splitlines()) == 2
+
+
+class FanOfPlans(torch.nn.Module):
+    """Three constant-speed proposals: own lane and 3.5 m to each side; the chosen plan is the middle one."""
+
+    def forward(self, state):
+        t = torch.arange(1, 9, dtype=state.dtype) * 0.5
+        x = state[..., 0:1] * t
+        proposals = torch.stack([torch.stack([x, torch.full_like(x, dy), torch.zeros_like(x)], -1) for dy in (-3.5, 0.0, 3.5)], -3)
+        return proposals[..., 1, :, :], proposals
+
+
+def test_proposal_metrics_are_reported_for_policies_with_proposals(tmp_path):
+    from tensordict.nn import TensorDictModule
+
+    from meanfuser_policy import registry
+
+    registry.register_policy(
+        "test_fan", lambda: TensorDictModule(FanOfPlans(), in_keys=["observation.state"], out_keys=["action", ("planner", "proposals")]),
+        overwrite=True,
+    )
+    results = main(["--policy", "test_fan", "--scenarios", "highway", "--episodes", "1", "--workers", "1", "--duration", "1", "--out", str(tmp_path)])
+    summary = results["highway"]
+    assert summary["mean_diversity"]["mean"] > 0.5  # three boxes 3.5 m apart barely overlap
+    assert summary["scenes_all_proposals_off_road"] == 0
+    assert 0.0 <= summary["share_min_l2_above_0.5m"] <= 1.0

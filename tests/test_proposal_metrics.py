@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from meanfuser_policy.eval.proposal_metrics import coverage_summary, diversity, min_l2
+from meanfuser_policy.envs import PlanTrackingEnv
+from meanfuser_policy.eval.proposal_metrics import coverage_summary, diversity, min_l2, proposals_off_road
 
 
 def lane_plans(offsets) -> np.ndarray:
@@ -30,3 +31,12 @@ def test_min_l2_picks_the_best_proposal_and_coverage_counts_thresholds():
     assert summary["share_min_l2_above_0.2m"] == pytest.approx(0.5)
     assert summary["share_min_l2_above_0.5m"] == pytest.approx(0.25)
     assert summary["scenes_all_proposals_off_road"] == 1
+
+
+def test_proposals_leaving_the_road_are_flagged_on_the_semantic_label():
+    env = PlanTrackingEnv(scenario="highway", scenario_config={"lanes_count": 3})
+    obs, _ = env.reset(seed=0)
+    lateral = env.ego.lane.width_at(0) * 3 + 10.0  # beyond every lane, on either side
+    props = lane_plans([0.0, lateral, -lateral]) * np.array([0.5, 1.0, 1.0])  # slow: stays inside the view
+    flags = proposals_off_road(props, obs["label.bev_semantic"], env.bev_spec)
+    assert flags.tolist() == [False, True, True]

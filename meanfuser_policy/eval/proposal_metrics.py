@@ -7,7 +7,9 @@ same state; ego box ``(length, width)``.
   proposals coincide, 1 when no two boxes at the same time overlap in a common area.
 - ``M_DP = D * PDMS``.
 - Coverage: ``min_k mean_t ||proposal_k(t) - expert(t)||``; a scene counts as uncovered above 0.2 m / 0.5 m.
-- A scene where every proposal leaves the road (the caller tests the poses against the road).
+- A scene where every proposal leaves the road: :func:`proposals_off_road` tests each proposal's poses
+  against the semantic label of the plan-time state (exact sim geometry in the ego frame); poses beyond
+  the label's view (more than 75 m ahead by default) cannot be tested and count as on the road.
 """
 
 from __future__ import annotations
@@ -15,7 +17,10 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from meanfuser_policy.envs.bev import SEMANTIC_CLASSES, BevSpec
 from meanfuser_policy.envs.frames import box_corners
+
+_ON_ROAD = [SEMANTIC_CLASSES.index(c) for c in ("road", "lane_line", "vehicle", "ego")]
 
 COVERAGE_THRESHOLDS = (0.2, 0.5)
 """Min-L2 thresholds of the coverage shares [m]."""
@@ -45,3 +50,12 @@ def coverage_summary(min_l2_per_scene: np.ndarray, all_off_road: np.ndarray) -> 
     out["scenes_all_proposals_off_road"] = int(np.sum(all_off_road))
     out["scenes"] = int(len(min_l2_per_scene))
     return out
+
+
+def proposals_off_road(proposals: np.ndarray, label: np.ndarray, spec: BevSpec) -> np.ndarray:
+    """``(K,)`` flags: proposal k has a pose on an off-road pixel of the ``(H, W)`` semantic label."""
+    px = np.floor(spec.ego_to_pixels(proposals[..., :2])).astype(int)  # (K, T, 2) as (col, row)
+    inside = (px[..., 0] >= 0) & (px[..., 0] < spec.width_px) & (px[..., 1] >= 0) & (px[..., 1] < spec.height_px)
+    cols, rows = np.clip(px[..., 0], 0, spec.width_px - 1), np.clip(px[..., 1], 0, spec.height_px - 1)
+    off = ~np.isin(label[rows, cols], _ON_ROAD) & inside
+    return off.any(axis=1)

@@ -26,11 +26,12 @@ from tqdm import tqdm
 from meanfuser_policy import registry
 from meanfuser_policy.data.splits import split_seeds
 from meanfuser_policy.envs.frames import ego_to_map_poses
-from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, SCENARIO_DURATIONS
+from meanfuser_policy.envs.bev import BevSpec
+from meanfuser_policy.envs.plan_tracking_env import LABEL_SEMANTIC, OBS_BEV, SCENARIO_DURATIONS
 from meanfuser_policy.eval.episode_metrics import EpisodeTrajectory, episode_metrics
 from meanfuser_policy.eval.policies import ACTION, PROPOSALS, validate_policy_output
 from meanfuser_policy.eval.privileged import DEMONSTRATOR_PLAN, REFERENCE_PROGRESS
-from meanfuser_policy.eval.proposal_metrics import diversity, min_l2
+from meanfuser_policy.eval.proposal_metrics import diversity, min_l2, proposals_off_road
 from meanfuser_policy.eval.summary import summarize, write_summary
 from meanfuser_policy.eval.torchrl_env import INFO_KEYS, make_env
 
@@ -40,6 +41,8 @@ SPARE_SEEDS = 2
 """Extra seeds per worker: a collector resets a finished env once more than the run needs."""
 SNAPSHOT_EPISODES = 1
 """Episodes per scenario whose frames are kept for the pictures."""
+BEV_SPEC = BevSpec()
+"""The evaluation runs the env's default BEV grid."""
 
 
 class CheckedPolicy(TensorDictModuleBase):
@@ -65,6 +68,7 @@ class _Episode:
     reference_progress: list = field(default_factory=list)
     diversity: list = field(default_factory=list)
     min_l2: list = field(default_factory=list)
+    all_off_road: list = field(default_factory=list)
     frames: list = field(default_factory=list)
     keep: bool = False  # keep frames for the pictures
 
@@ -85,6 +89,7 @@ def _record_step(episode: _Episode, td: TensorDictBase, keep_frames: bool) -> No
         props = proposals.cpu().numpy().astype(np.float64)
         episode.diversity.append(diversity(props))
         episode.min_l2.append(min_l2(props, td[DEMONSTRATOR_PLAN].cpu().numpy()))
+        episode.all_off_road.append(bool(proposals_off_road(props, td[LABEL_SEMANTIC].cpu().numpy(), BEV_SPEC).all()))
     if keep_frames:
         episode.frames.append({"image": td[OBS_BEV].cpu().numpy(), "plan": plan, "proposals": None if proposals is None else props})
     episode.traj.add(_info(td["next"]))
@@ -96,6 +101,7 @@ def _finish(episode: _Episode, duration: float) -> dict:
         row["mean_diversity"] = float(np.mean(episode.diversity))
         row["mean_m_dp"] = row["mean_diversity"] * row["mean_pdms"]
         row["min_l2_per_step"] = [float(x) for x in episode.min_l2]
+        row["scenes_all_proposals_off_road"] = int(sum(episode.all_off_road))
     return row
 
 
@@ -114,7 +120,9 @@ def evaluate_scenario(
     duration = env_config.get("duration") or SCENARIO_DURATIONS[scenario]
     env = make_env(scenario, env_config, num_workers=workers, episode_seeds=_deal(todo, spare, workers))
     policy = CheckedPolicy(registry.make_policy(policy_name))
-    collector = Collector(env, policy, frames_per_batch=8 * workers, total_frames=-1)
+    # One step per worker per batch: the loop stops right after the last wanted episode, so a worker
+    # resets at most once more than it needs (SPARE_SEEDS covers that).
+    collector = Collector(env, policy, frames_per_batch=workers, total_frames=-1)
     current: dict[int, _Episode] = {}
     remaining = set(todo)
     snapshots_left = SNAPSHOT_EPISODES
@@ -164,12 +172,10 @@ def _deal(todo: list[int], spare: list[int], workers: int) -> list[int]:
 
 
 def _save_pictures(episode: _Episode, prefix: Path, policy_name: str) -> None:
-    from meanfuser_policy.envs.bev import BevSpec
     from meanfuser_policy.visualize import save_plan_gif, save_plan_snapshots
 
-    spec = BevSpec()
-    save_plan_snapshots(episode.frames, spec, Path(f"{prefix}_snapshots.png"), f"{policy_name}, seed {episode.seed}")
-    save_plan_gif(episode.frames, spec, Path(f"{prefix}_rollout.gif"))
+    save_plan_snapshots(episode.frames, BEV_SPEC, Path(f"{prefix}_snapshots.png"), f"{policy_name}, seed {episode.seed}")
+    save_plan_gif(episode.frames, BEV_SPEC, Path(f"{prefix}_rollout.gif"))
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -33,7 +33,9 @@ def summarize(rows: list[dict]) -> dict:
         return out
     for key in rows[0]:
         values = [r[key] for r in rows if key in r]
-        if key in RATES:
+        if key.startswith("scenes_"):
+            out[key] = int(sum(values))
+        elif key in RATES:
             k = int(sum(values))
             low, high = wilson_interval(k, len(values))
             out[key] = {"mean": k / len(values), "low": low, "high": high}
