@@ -118,8 +118,10 @@ def evaluate_scenario(
     workers = max(1, min(workers, len(todo)))
     env_config = dict(env_config or {})
     duration = env_config.get("duration") or SCENARIO_DURATIONS[scenario]
-    env = make_env(scenario, env_config, num_workers=workers, episode_seeds=_deal(todo, spare, workers))
     policy = CheckedPolicy(registry.make_policy(policy_name))
+    # The demonstrator's plan at every state is needed only to copy it or to measure proposal coverage.
+    needs_demonstrator = DEMONSTRATOR_PLAN in policy.in_keys or PROPOSALS in policy.out_keys
+    env = make_env(scenario, env_config, num_workers=workers, episode_seeds=_deal(todo, spare, workers), demonstrator=needs_demonstrator)
     # One step per worker per batch: the loop stops right after the last wanted episode, so a worker
     # resets at most once more than it needs (SPARE_SEEDS covers that).
     collector = Collector(env, policy, frames_per_batch=workers, total_frames=-1)

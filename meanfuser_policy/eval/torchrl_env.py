@@ -79,15 +79,18 @@ class NumpyInfo(gym.Wrapper):
         return obs, reward, terminated, truncated, self._convert(info)
 
 
-def make_base_env(scenario: str, env_config: dict | None = None, device: str = "cpu", privileged: bool = True) -> GymWrapper:
+def make_base_env(
+    scenario: str, env_config: dict | None = None, device: str = "cpu", privileged: bool = True, demonstrator: bool = True
+) -> GymWrapper:
     """One ``GymWrapper`` around a :class:`PlanTrackingEnv` with the info reader attached.
 
-    ``privileged`` adds the experts' plans and the reference progress (:class:`PrivilegedPlans`, about
-    0.2-0.3 s a step on 2 cores); the evaluation needs them for EP, coverage and the reference policies.
+    ``privileged`` adds the reference plan and progress, ``demonstrator`` also the demonstrator's plan
+    (:class:`PrivilegedPlans`; they dominate the cost of an evaluation step). The evaluation needs them
+    for EP, coverage and the reference policies.
     """
     config = {**(env_config or {}), "scenario": scenario}
     gym_env = PlanTrackingEnv(config)
-    wrapped = NumpyInfo(PrivilegedPlans(gym_env) if privileged else gym_env)
+    wrapped = NumpyInfo(PrivilegedPlans(gym_env, demonstrator=demonstrator) if privileged else gym_env)
     env = GymWrapper(wrapped, device=device)
     reader = default_info_dict_reader(list(INFO_KEYS), spec=info_specs(gym_env.config["max_other_vehicles"]))
     env.set_info_dict_reader(reader)
@@ -96,7 +99,7 @@ def make_base_env(scenario: str, env_config: dict | None = None, device: str = "
 
 def make_env(
     scenario: str, env_config: dict | None = None, num_workers: int = 1, device: str = "cpu", privileged: bool = True,
-    episode_seeds: list[int] | None = None,
+    episode_seeds: list[int] | None = None, demonstrator: bool = True,
 ) -> TransformedEnv:
     """The evaluation env: ``num_workers`` > 1 runs that many copies in a ``ParallelEnv``.
 
@@ -112,7 +115,7 @@ def make_env(
         config = dict(env_config)
         if episode_seeds is not None:
             config["episode_seeds"] = list(episode_seeds[worker::num_workers])
-        return functools.partial(make_base_env, scenario, config, device, privileged)
+        return functools.partial(make_base_env, scenario, config, device, privileged, demonstrator)
 
     base = ParallelEnv(num_workers, [create(i) for i in range(num_workers)]) if num_workers > 1 else create(0)()
     max_steps = int(round(duration / PLAN_DT))
