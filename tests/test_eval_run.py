@@ -1,5 +1,6 @@
 import json
 
+import pytest
 import torch
 
 from meanfuser_policy.data.splits import split_seeds
@@ -43,3 +44,13 @@ def test_proposal_metrics_are_reported_for_policies_with_proposals(tmp_path):
     assert summary["mean_diversity"]["mean"] > 0.5  # three boxes 3.5 m apart barely overlap
     assert summary["scenes_all_proposals_off_road"] == 0
     assert 0.0 <= summary["share_min_l2_above_0.5m"] <= 1.0
+
+
+def test_summary_intervals_respect_score_bounds_and_rates_use_wilson():
+    from meanfuser_policy.eval.summary import summarize
+
+    rows = [{"seed": i, "episode_pdms": v, "collision": v < 0.5, "mean_speed": 20.0 + v} for i, v in enumerate([1.0, 1.0, 0.0])]
+    s = summarize(rows)
+    assert s["episode_pdms"]["mean"] == pytest.approx(2 / 3)
+    assert 0.0 <= s["episode_pdms"]["low"] and s["episode_pdms"]["high"] <= 1.0
+    assert s["collision"]["mean"] == pytest.approx(1 / 3) and 0.0 < s["collision"]["low"] < 1 / 3 < s["collision"]["high"] < 1.0

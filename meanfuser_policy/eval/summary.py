@@ -18,6 +18,9 @@ TABLE = (
 )
 
 
+UNIT_INTERVAL = {key for key, _ in TABLE if key.startswith(("mean_", "episode_")) and key != "mean_speed"}
+
+
 def mean_interval(values: np.ndarray, z: float = 1.96) -> tuple[float, float, float]:
     """Mean and its normal-approximation 95 % interval."""
     values = np.asarray(values, dtype=np.float64)
@@ -41,6 +44,8 @@ def summarize(rows: list[dict]) -> dict:
             out[key] = {"mean": k / len(values), "low": low, "high": high}
         elif key not in ("seed", "min_l2_per_step") and all(isinstance(v, (int, float)) for v in values):
             mean, low, high = mean_interval(values)
+            if key in UNIT_INTERVAL:  # scores live in [0, 1]; the normal approximation does not know that
+                low, high = max(low, 0.0), min(high, 1.0)
             out[key] = {"mean": mean, "low": low, "high": high}
     per_step = [x for r in rows for x in r.get("min_l2_per_step", [])]
     if per_step:
@@ -49,7 +54,7 @@ def summarize(rows: list[dict]) -> dict:
     return out
 
 
-def _cell(stats: dict | None) -> str:
+def format_cell(stats: dict | None) -> str:
     if not stats:
         return "-"
     return f"{stats['mean']:.3f} [{stats['low']:.3f}, {stats['high']:.3f}]"
@@ -58,7 +63,7 @@ def _cell(stats: dict | None) -> str:
 def markdown(results: dict[str, dict], policy: str) -> str:
     lines = [f"## {policy}", "", "| scenario | episodes | " + " | ".join(name for _, name in TABLE) + " |", "|---" * (len(TABLE) + 2) + "|"]
     for scenario, summary in results.items():
-        lines.append(f"| {scenario} | {summary['episodes']} | " + " | ".join(_cell(summary.get(key)) for key, _ in TABLE) + " |")
+        lines.append(f"| {scenario} | {summary['episodes']} | " + " | ".join(format_cell(summary.get(key)) for key, _ in TABLE) + " |")
     return "\n".join(lines) + "\n"
 
 
