@@ -125,9 +125,7 @@ def evaluate_scenario(
     # One step per worker per batch: the loop stops right after the last wanted episode, so a worker
     # resets at most once more than it needs (SPARE_SEEDS covers that).
     collector = Collector(env, policy, frames_per_batch=workers, total_frames=-1)
-    current: dict[int, _Episode] = {}
-    remaining = set(todo)
-    snapshots_left = SNAPSHOT_EPISODES
+    tracker = _EpisodeTracker(remaining=set(todo), duration=duration)
     progress = tqdm(total=len(todo), desc=f"{policy_name} / {scenario}", unit="ep")
     try:
         with path.open("a") as f:
@@ -135,31 +133,50 @@ def evaluate_scenario(
                 batch = batch.reshape(workers, -1) if workers > 1 else batch.unsqueeze(0)
                 for w in range(workers):
                     for td in batch[w].unbind(0):
-                        if bool(td["is_init"].reshape(-1)[0]) or w not in current:
-                            seed = int(td["episode_seed"].reshape(-1)[0])
-                            keep = snapshots_left > 0 and seed in remaining
-                            snapshots_left -= keep
-                            current[w] = _Episode(seed=seed, keep=keep)
-                            current[w].traj.add(_info(td), is_reset=True)
-                        episode = current[w]
-                        _record_step(episode, td, episode.keep)
-                        if bool(td["next", "done"].reshape(-1)[0]):
-                            if episode.seed in remaining:
-                                row = _finish(episode, duration)
-                                f.write(json.dumps(row) + "\n")
-                                f.flush()
-                                rows.append(row)
-                                remaining.discard(episode.seed)
-                                progress.update()
-                                if episode.frames:
-                                    _save_pictures(episode, out / scenario, policy_name)
-                            del current[w]
-                if not remaining:
+                        finished = tracker.feed(w, td)
+                        if finished is None:
+                            continue
+                        row, episode = finished
+                        f.write(json.dumps(row) + "\n")
+                        f.flush()
+                        rows.append(row)
+                        progress.update()
+                        if episode.frames:
+                            _save_pictures(episode, out / scenario, policy_name)
+                if not tracker.remaining:
                     break
     finally:
         progress.close()
         collector.shutdown()
     return rows
+
+
+@dataclass
+class _EpisodeTracker:
+    """Follows each worker's current episode through the collected steps."""
+
+    remaining: set[int]
+    duration: float
+    snapshots_left: int = SNAPSHOT_EPISODES
+    current: dict[int, _Episode] = field(default_factory=dict)
+
+    def feed(self, worker: int, td: TensorDictBase) -> tuple[dict, _Episode] | None:
+        """Add one step of ``worker``; returns ``(row, episode)`` when a wanted episode has just ended."""
+        if bool(td["is_init"].reshape(-1)[0]) or worker not in self.current:
+            seed = int(td["episode_seed"].reshape(-1)[0])
+            keep = self.snapshots_left > 0 and seed in self.remaining
+            self.snapshots_left -= keep
+            self.current[worker] = _Episode(seed=seed, keep=keep)
+            self.current[worker].traj.add(_info(td), is_reset=True)
+        episode = self.current[worker]
+        _record_step(episode, td, episode.keep)
+        if not bool(td["next", "done"].reshape(-1)[0]):
+            return None
+        del self.current[worker]
+        if episode.seed not in self.remaining:  # a spare seed's episode
+            return None
+        self.remaining.discard(episode.seed)
+        return _finish(episode, self.duration), episode
 
 
 def _deal(todo: list[int], spare: list[int], workers: int) -> list[int]:
