@@ -174,7 +174,7 @@ def record(
                 "perturbed_steps": record_.perturbed_steps, "env_config": env_config,
             }
             # The line goes first: a kill before the flush leaves an extra line, which --resume trims.
-            _append_lines(meta_path, [line])
+            _append_line(meta_path, line)
             unflushed += bool(record_.frames)
             if unflushed >= flush_every:
                 dataset.finalize()
@@ -193,9 +193,9 @@ def record(
     return {"episodes": len(jobs), "frames": frames, "seconds": elapsed, "frames_per_second": frames / max(elapsed, 1e-9)}
 
 
-def _append_lines(path: Path, lines: list[dict]) -> None:
+def _append_line(path: Path, line: dict) -> None:
     with path.open("a") as f:
-        f.writelines(json.dumps(line) + "\n" for line in lines)
+        f.write(json.dumps(line) + "\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
