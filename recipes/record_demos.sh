@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Record the demonstration datasets: train and validation splits of highway + merge (datasets/README.md).
-# Sized for 2 CPU cores: about 25 frames/s with 2 workers, so the 400 train episodes (about 16,000
-# frames) take roughly 12 minutes. Rerun with --resume semantics: it appends what is missing.
+# Sized for 2 CPU cores: at the measured 25 frames/s with 2 workers, the 400 train episodes (about
+# 15,000 frames: 53 per 30 s highway episode, about 21 per merge episode) should take about 10 minutes
+# (an estimate, not yet timed). A rerun appends only what is missing (--resume).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
