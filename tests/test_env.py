@@ -101,3 +101,8 @@ def test_episode_seeds_are_used_in_turn_then_refused():
     assert np.allclose(env.ego.position, reference.ego.position)
     with pytest.raises(RuntimeError, match="all 2 episode_seeds are used up"):
         env.reset()
+
+
+def test_repeat_last_seed_keeps_a_finished_worker_running():
+    env = PlanTrackingEnv(scenario="highway", episode_seeds=[7], repeat_last_seed=True)
+    assert [env.reset()[1]["episode_seed"] for _ in range(3)] == [7, 7, 7]

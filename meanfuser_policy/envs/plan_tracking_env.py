@@ -72,7 +72,8 @@ class PlanTrackingEnv(gym.Env):
             "bev_supersample": 2,  # rendering supersampling factor
             "max_other_vehicles": 24,  # vehicles reported in info["others"]
             "tracker": {},  # TrackerGains fields
-            "episode_seeds": None,  # seeds used in turn by resets without a seed (e.g. a collector's), then an error
+            "episode_seeds": None,  # seeds used in turn by resets without a seed (e.g. a collector's)
+            "repeat_last_seed": False,  # when episode_seeds run out: False raises, True repeats the last one
         }
 
     def __init__(self, config: dict | None = None, render_mode: str | None = "rgb_array", **kwargs: Any) -> None:
@@ -120,7 +121,9 @@ class PlanTrackingEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is None and self.config["episode_seeds"] is not None:
             if not self._seed_queue:
-                raise RuntimeError(f"PlanTrackingEnv: all {len(self.config['episode_seeds'])} episode_seeds are used up")
+                if not (self.config["repeat_last_seed"] and self.config["episode_seeds"]):
+                    raise RuntimeError(f"PlanTrackingEnv: all {len(self.config['episode_seeds'])} episode_seeds are used up")
+                self._seed_queue = [self.config["episode_seeds"][-1]]
             seed = int(self._seed_queue.pop(0))
         self.episode_seed = seed
         super().reset(seed=seed)

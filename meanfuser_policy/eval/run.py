@@ -38,7 +38,8 @@ from meanfuser_policy.eval.torchrl_env import INFO_KEYS, make_env
 logger = logging.getLogger(__name__)
 
 SPARE_SEEDS = 2
-"""Extra seeds per worker: a collector resets a finished env once more than the run needs."""
+"""Extra seeds per worker, never scored: a worker done with its own seeds keeps driving the last of them
+while the others finish (ParallelEnv workers step together)."""
 SNAPSHOT_EPISODES = 1
 """Episodes per scenario whose frames are kept for the pictures."""
 BEV_SPEC = BevSpec()

@@ -114,7 +114,9 @@ def make_env(
     def create(worker: int):
         config = dict(env_config)
         if episode_seeds is not None:
+            # Workers step in lockstep: one that finishes its seeds early keeps driving its last (spare) seed.
             config["episode_seeds"] = list(episode_seeds[worker::num_workers])
+            config["repeat_last_seed"] = True
         return functools.partial(make_base_env, scenario, config, device, privileged, demonstrator)
 
     base = ParallelEnv(num_workers, [create(i) for i in range(num_workers)]) if num_workers > 1 else create(0)()
