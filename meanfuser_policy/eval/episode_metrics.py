@@ -18,10 +18,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from meanfuser_policy.envs.plan_tracking_env import SUBSTEPS
 from meanfuser_policy.envs.tracker import PLAN_DT, PLAN_HORIZON_STEPS
 from meanfuser_policy.eval import pdm_metrics as pm
 
-SAMPLES_PER_STEP = int(round(PLAN_DT / pm.DT))
+SAMPLES_PER_STEP = SUBSTEPS
 WINDOW_SAMPLES = PLAN_HORIZON_STEPS * SAMPLES_PER_STEP + 1
 HISTORY_SAMPLES = int(round(1.0 / pm.DT))
 """History comfort looks 1 s back."""

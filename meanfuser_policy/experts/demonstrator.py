@@ -19,9 +19,10 @@ import numpy as np
 from highway_env.vehicle.behavior import IDMVehicle
 
 from meanfuser_policy.envs.frames import world_to_ego_poses
+from meanfuser_policy.envs.plan_tracking_env import SUBSTEPS
 from meanfuser_policy.envs.scenarios import SIMULATION_FREQUENCY
 from meanfuser_policy.envs.sim_copy import copy_road_with_driver
-from meanfuser_policy.envs.tracker import PLAN_DT, PLAN_HORIZON_STEPS
+from meanfuser_policy.envs.tracker import PLAN_HORIZON_STEPS
 
 
 @dataclass(frozen=True)
@@ -86,7 +87,7 @@ def rollout_poses(road, vehicle, steps: int = PLAN_HORIZON_STEPS, on_step=None) 
 
     ``on_step(k)`` is called after every simulation step ``k`` (1-based), e.g. to read a state mid-way.
     """
-    substeps = int(round(PLAN_DT * SIMULATION_FREQUENCY))
+    substeps = SUBSTEPS
     poses = np.zeros((steps, 3))
     for k in range(1, steps * substeps + 1):
         road.act()
@@ -131,7 +132,7 @@ class Demonstrator:
         memory = {}
 
         def remember(k: int) -> None:
-            if k == int(round(PLAN_DT * SIMULATION_FREQUENCY)):
+            if k == SUBSTEPS:
                 memory.update(target=driver.target_lane_index, timer=driver.timer)
 
         poses = rollout_poses(road, driver, on_step=remember)

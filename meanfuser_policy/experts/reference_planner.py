@@ -29,9 +29,10 @@ from highway_env.vehicle.behavior import IDMVehicle
 
 from meanfuser_policy.envs.frames import world_to_ego_poses
 from meanfuser_policy.envs.road_queries import point_on_road
+from meanfuser_policy.envs.plan_tracking_env import SUBSTEPS
 from meanfuser_policy.envs.scenarios import SIMULATION_FREQUENCY
 from meanfuser_policy.envs.sim_copy import copy_road_with_driver
-from meanfuser_policy.envs.tracker import PLAN_DT, PLAN_HORIZON_STEPS
+from meanfuser_policy.envs.tracker import PLAN_HORIZON_STEPS
 
 
 @dataclass(frozen=True)
@@ -81,7 +82,7 @@ class ReferencePlanner:
                 target_lane_index=lane_index, target_speed=speed, route=env.remaining_route(), enable_lane_change=False,
             ),
         )
-        substeps = int(round(PLAN_DT * SIMULATION_FREQUENCY))
+        substeps = SUBSTEPS
         poses = np.zeros((PLAN_HORIZON_STEPS, 3))
         off_road, min_ttc, progress = False, np.inf, 0.0
         for k in range(1, PLAN_HORIZON_STEPS * substeps + 1):
