@@ -2,13 +2,16 @@
 
 LeRobot imports installed distributions whose names start with ``lerobot_policy_`` by the module of
 exactly that name (DESIGN.md section 2); importing this module registers everything the package adds:
-the plan-tracking gymnasium ids and the LeRobot env type ``highway`` (``lerobot-eval --env.type=highway``).
-The policy and its processors join them in a later issue.
+the plan-tracking gymnasium ids, the LeRobot env type ``highway`` (``lerobot-eval --env.type=highway``)
+and the policy type ``meanfuser`` (``lerobot-train --policy.type=meanfuser``; LeRobot finds
+``MeanFuserPolicy`` and ``make_meanfuser_pre_post_processors`` in the sibling ``modeling_meanfuser`` and
+``processor_meanfuser`` modules of :mod:`meanfuser_policy.policy`).
 """
 
 from meanfuser_policy.envs import ENV_IDS, register_envs
 from meanfuser_policy.lerobot_env import LEROBOT_ENV_IDS, HighwayEnvConfig
+from meanfuser_policy.policy.configuration_meanfuser import MeanFuserConfig
 
 register_envs()
 
-__all__ = ["ENV_IDS", "LEROBOT_ENV_IDS", "HighwayEnvConfig"]
+__all__ = ["ENV_IDS", "LEROBOT_ENV_IDS", "HighwayEnvConfig", "MeanFuserConfig"]

@@ -50,6 +50,34 @@ def test_kinematics_recover_speed_and_acceleration():
     assert k["lat_acceleration"] == pytest.approx(np.full(T, 8.0**2 / 20.0), abs=0.05)
 
 
+def from_acceleration(speed: float, accel: np.ndarray) -> np.ndarray:
+    """Straight-line poses whose acceleration follows ``accel`` (one value per 0.1 s sample)."""
+    v = speed + np.concatenate([[0.0], np.cumsum(accel[:-1]) * m.DT])
+    x = np.concatenate([[0.0], np.cumsum((v[:-1] + v[1:]) / 2) * m.DT])
+    return np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1)
+
+
+def test_jerk_is_the_slope_of_the_acceleration_over_the_window_as_in_navsim():
+    t = np.arange(T) * m.DT
+    k = m.kinematics(from_acceleration(20.0, -3.0 + 1.5 * t))  # a 4 s ramp: 1.5 m/s^3
+    assert k["lon_jerk"][5:-5] == pytest.approx(np.full(T - 10, 1.5), abs=0.15)
+    # Brake, release, brake (a = 2 - c (t - 2)^2): within the acceleration bounds, but with c = 1.5 the
+    # fitted slope reaches about 5 m/s^3 at the window's ends and breaks the longitudinal jerk bound alone.
+    for c, expected in ((1.5, 0.0), (1.0, 1.0)):
+        k = m.kinematics(from_acceleration(25.0, 2.0 - c * (t - 2.0) ** 2))
+        assert k["lon_acceleration"].min() > -4.05 and k["lon_acceleration"].max() < 2.40
+        assert m.comfort(from_acceleration(25.0, 2.0 - c * (t - 2.0) ** 2)) == expected
+
+
+def test_a_braking_onset_is_comfortable_when_the_window_fit_allows_it():
+    # 0 -> -3 m/s^2 within 0.2 s: a finite-difference jerk (15 m/s^3) would fail it; NAVSIM fits the whole
+    # 4 s window and sees a gentle slope.
+    accel = np.where(np.arange(T) < 20, 0.0, -3.0)
+    accel[20] = -1.5
+    assert m.kinematics(from_acceleration(25.0, accel))["lon_jerk"].max() < 4.13
+    assert m.comfort(from_acceleration(25.0, accel)) == 1.0
+
+
 @pytest.mark.parametrize(
     "poses, expected",
     [

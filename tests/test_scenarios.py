@@ -30,3 +30,13 @@ def test_intersection_reconfigures_its_own_vehicle_class_only():
     SCENARIOS["intersection"]().reset(seed=0)
     assert IDMVehicle.DISTANCE_WANTED == before
     assert IntersectionIDMVehicle.DISTANCE_WANTED == 7
+
+
+def test_merge_road_goes_on_for_a_whole_plan_beyond_the_goal():
+    # highway-env ends the merge 90 m before its road does: 4 s plans at 30 m/s ran off the end.
+    env = SCENARIOS["merge"]()
+    env.reset(seed=0)
+    lane = env.road.network.get_lane(("c", "d", 0))
+    road_end = lane.position(lane.length, 0.0)[0]
+    assert env.end_position == pytest.approx(370.0)  # highway-env's default goal
+    assert road_end - env.end_position >= 30.0 * 4.0 + 5.0

@@ -107,10 +107,23 @@ class MergeScenario(_PlanTrackingScenario, MergeGenericEnv):
                 "policy_frequency": SIMULATION_FREQUENCY,
                 "lanes_count": 2,
                 "vehicles_count": 6,
+                "after_merge_length": 190,
                 "neighbour_vehicles_connected_lanes": True,
             }
         )
         return config
+
+    ROAD_BEYOND_GOAL_M = 130.0
+    """Road left after the goal [m]. highway-env ends the episode 90 m before the road ends, less than a
+    4 s plan at 30 m/s: near the goal every plan ran off the end of the road (DAC 0) and the reference
+    planner swerved. With 190 m after the merge the goal stays where highway-env puts it by default
+    (x = 370 m) and the road goes on for a whole plan beyond it."""
+
+    def _make_road(self) -> None:
+        super()._make_road()
+        c = self.config
+        road_end = c["before_merge_length"] + c["converge_merge_length"] + c["parallel_merge_length"] + c["after_merge_length"]
+        self.end_position = road_end - self.ROAD_BEYOND_GOAL_M
 
 
 class RoundaboutScenario(_PlanTrackingScenario, RoundaboutEnv):

@@ -8,7 +8,7 @@ sampled every ``DT`` seconds; ``T`` is the number of samples (40 for a full 4 s 
 - TTC (time to collision): 0 if, at some sample, the ego box moved ahead at constant velocity by
   0, 0.3, 0.6 or 0.9 s overlaps another vehicle (also moved at its constant velocity) that is ahead of
   the ego. Being rear-ended does not count against the ego.
-- C   (comfort): 1 if the Savitzky-Golay-smoothed kinematics stay within NAVSIM's bounds.
+- C   (comfort): 1 if the kinematics, smoothed with NAVSIM's Savitzky-Golay windows, stay within its bounds.
 - EP  (ego progress): progress / reference planner progress, clipped to [0, 1]; 1 if the reference
   progress is under 5 m.
 - LK  (lane keeping): 0 if the ego stays more than 0.5 m off its lane centre for 2 s or longer.
@@ -45,8 +45,12 @@ COMFORT_BOUNDS = {
 """NAVSIM's comfort bounds (PDM score)."""
 EC_BOUNDS = {"acceleration": 0.7, "jerk": 0.5, "yaw_rate": 0.1, "yaw_acceleration": 0.1}
 """RMS bounds between consecutive plans for extended comfort [m/s^2, m/s^3, rad/s, rad/s^2]."""
-SAVGOL_WINDOW = 7
-"""Savitzky-Golay window [samples] (0.7 s at 10 Hz), polynomial order 2."""
+STATE_WINDOW = 7
+"""Savitzky-Golay window [samples] (0.7 s) that turns executed poses into velocities and accelerations."""
+ACCELERATION_WINDOW = 8
+"""NAVSIM smooths accelerations over 8 samples before it differentiates them into jerk."""
+YAW_WINDOW = 5
+"""NAVSIM's window for yaw rate (order 2) and yaw acceleration (order 3) [samples]."""
 EP_MIN_REFERENCE_PROGRESS = 5.0
 """Below this reference progress [m] EP is 1 (NAVSIM)."""
 LK_MAX_OFFSET = 0.5
@@ -99,31 +103,43 @@ def time_to_collision(
     return 1.0
 
 
+def _savgol(x: np.ndarray, window: int, order: int, deriv: int = 0, dt: float = DT) -> np.ndarray:
+    """Savitzky-Golay filter with the window clipped to the signal, as NAVSIM clips it."""
+    window = min(window, len(x))
+    return savgol_filter(x, window, order, deriv=deriv, delta=dt)
+
+
 def kinematics(poses: np.ndarray, dt: float = DT) -> dict[str, np.ndarray]:
-    """Savitzky-Golay-smoothed kinematics of a trajectory ``(T, 3)``: the quantities of :data:`COMFORT_BOUNDS`."""
+    """The quantities of :data:`COMFORT_BOUNDS` for a trajectory ``(T, 3)``, smoothed as NAVSIM smooths them.
+
+    NAVSIM's comfort (``pdm_comfort_metrics.py``) starts from the simulated states' accelerations; here the
+    executed poses are the states, so ego-frame accelerations are first taken from them
+    (:data:`STATE_WINDOW`). Then, as in NAVSIM: longitudinal and lateral acceleration are fitted over the
+    whole window (order 2); the jerks are the derivative, fitted over the whole window, of the acceleration
+    smoothed over :data:`ACCELERATION_WINDOW` samples (the magnitude jerk is the derivative of the
+    acceleration's magnitude); yaw rate and yaw acceleration come from the unwrapped heading over
+    :data:`YAW_WINDOW` samples (orders 2 and 3).
+    """
     n = len(poses)
-    window = min(SAVGOL_WINDOW, n if n % 2 else n - 1)
-    if window < 3:
+    if n <= 3:  # too short for an order-3 fit: nothing to judge
         zeros = np.zeros(n)
-        return {k: zeros for k in COMFORT_BOUNDS}
+        return {k: zeros for k in (*COMFORT_BOUNDS, "speed")}
     heading = np.unwrap(poses[:, 2])
+    vx, vy = _savgol(poses[:, 0], STATE_WINDOW, 2, 1, dt), _savgol(poses[:, 1], STATE_WINDOW, 2, 1, dt)
+    ax, ay = _savgol(poses[:, 0], STATE_WINDOW, 2, 2, dt), _savgol(poses[:, 1], STATE_WINDOW, 2, 2, dt)
+    c, s = np.cos(heading), np.sin(heading)
+    lon_state, lat_state = ax * c + ay * s, -ax * s + ay * c
 
-    def smooth(x: np.ndarray, deriv: int) -> np.ndarray:
-        return savgol_filter(x, window, 2, deriv=deriv, delta=dt, mode="interp")
+    def jerk(acceleration: np.ndarray) -> np.ndarray:
+        return _savgol(_savgol(acceleration, ACCELERATION_WINDOW, 2), n, 2, 1, dt)
 
-    vx, vy = smooth(poses[:, 0], 1), smooth(poses[:, 1], 1)
-    ax, ay = smooth(poses[:, 0], 2), smooth(poses[:, 1], 2)
-    h = smooth(heading, 0)
-    c, s = np.cos(h), np.sin(h)
-    lon_acc, lat_acc = ax * c + ay * s, -ax * s + ay * c
-    jx, jy = np.gradient(ax, dt), np.gradient(ay, dt)
     return {
-        "lon_acceleration": lon_acc,
-        "lat_acceleration": lat_acc,
-        "jerk": np.hypot(jx, jy),
-        "lon_jerk": np.gradient(lon_acc, dt),
-        "yaw_rate": smooth(heading, 1),
-        "yaw_acceleration": smooth(heading, 2),
+        "lon_acceleration": _savgol(lon_state, n, 2),
+        "lat_acceleration": _savgol(lat_state, n, 2),
+        "jerk": jerk(np.hypot(lon_state, lat_state)),
+        "lon_jerk": jerk(lon_state),
+        "yaw_rate": _savgol(heading, YAW_WINDOW, 2, 1, dt),
+        "yaw_acceleration": _savgol(heading, YAW_WINDOW, 3, 2, dt),
         "speed": np.hypot(vx, vy),
     }
 
@@ -131,7 +147,7 @@ def kinematics(poses: np.ndarray, dt: float = DT) -> dict[str, np.ndarray]:
 def comfort(poses: np.ndarray, dt: float = DT) -> float:
     """C in {0, 1}: every smoothed quantity within :data:`COMFORT_BOUNDS`."""
     k = kinematics(poses, dt)
-    return float(all(np.all((lo <= k[name]) & (k[name] <= hi)) for name, (lo, hi) in COMFORT_BOUNDS.items()))
+    return float(all(np.all((lo < k[name]) & (k[name] < hi)) for name, (lo, hi) in COMFORT_BOUNDS.items()))
 
 
 def ego_progress(progress: float, reference_progress: float) -> float:

@@ -43,6 +43,9 @@ class ReferencePlannerConfig:
     """Below this time to collision [s] with the vehicle ahead a proposal's TTC term is 0 (NAVSIM)."""
     lane_change_margin: float = 0.02
     """Score a lane change must gain over the best same-lane proposal."""
+    decision_period_steps: int = 2
+    """Sim steps (10 Hz) between two decisions of the vehicles in a rollout. Deciding (IDM, MOBIL)
+    costs 70 % of a rollout; every 0.2 s instead of every 0.1 s made a plan about a third cheaper."""
 
 
 @dataclass
@@ -86,7 +89,8 @@ class ReferencePlanner:
         poses = np.zeros((PLAN_HORIZON_STEPS, 3))
         off_road, min_ttc, progress = False, np.inf, 0.0
         for k in range(1, PLAN_HORIZON_STEPS * substeps + 1):
-            road.act()
+            if (k - 1) % self.config.decision_period_steps == 0:
+                road.act()
             road.step(1.0 / SIMULATION_FREQUENCY)
             progress += driver.speed / SIMULATION_FREQUENCY
             if driver.crashed:

@@ -1,0 +1,1 @@
+"""The MeanFuser network and its math: codec, priors, MeanFlow objective, head, selectors, encoder."""

@@ -1,0 +1,82 @@
+"""From K proposals to the final plan: the ARM and the alternatives the ablations compare it with.
+
+All selectors take the proposals in the codec's latent space ``(B, K, 8, 4)`` (detached: the selector's
+loss does not train the head) and the context tokens ``(B, C, D)``, and return the final latent plan
+``(B, 8, 4)`` plus per-proposal weights ``(B, K)`` for inspection.
+
+- :class:`AdaptiveReconstruction` (ARM, MeanFuser paper section 3.3; public code): per-proposal MLP
+  32 -> 256 -> 128, 3 post-norm decoder layers over the K proposal tokens (self-attention among the
+  proposals, cross-attention to the context tokens, not the BEV grid), flatten K x 128 -> MLP
+  1024 -> 128 -> 128 -> 32 (SiLU) -> the reconstructed plan. Trained with L1 to the ground truth. It can
+  select one proposal or build a new plan; the proposal order (GMN component order) is meaningful.
+  Weights: how much attention each proposal receives in the last layer.
+- :class:`ClassifierSelector` (M0/M1): scores each proposal, trained with cross-entropy towards the
+  proposal nearest to the ground truth; returns the argmax proposal. Weights: the softmax scores.
+- :class:`AveragingSelector` (M3): the mean of the proposals; nothing to train.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from einops import rearrange
+from torch import Tensor, nn
+
+from meanfuser_policy.model.attention import DecoderLayer, init_weights
+from meanfuser_policy.model.codec import LATENT_DIM, PLAN_STEPS
+
+FLAT = PLAN_STEPS * LATENT_DIM
+
+
+def _proposal_mlp(d_model: int) -> nn.Module:
+    return nn.Sequential(nn.Linear(FLAT, 256), nn.SiLU(), nn.Linear(256, d_model))
+
+
+class AdaptiveReconstruction(nn.Module):
+    def __init__(self, num_proposals: int, d_model: int, num_heads: int, ffn_dim: int, num_layers: int = 3) -> None:
+        super().__init__()
+        self.embed = _proposal_mlp(d_model)
+        self.layers = nn.ModuleList(DecoderLayer(d_model, num_heads, ffn_dim) for _ in range(num_layers))
+        self.reconstruct = nn.Sequential(
+            nn.Linear(num_proposals * d_model, 1024), nn.SiLU(), nn.Linear(1024, 128), nn.SiLU(),
+            nn.Linear(128, 128), nn.SiLU(), nn.Linear(128, FLAT),
+        )
+        init_weights(self)
+
+    def forward(self, proposals: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+        x = self.embed(rearrange(proposals, "b k s c -> b k (s c)"))
+        for layer in self.layers:
+            x, weights = layer(x, context)
+        plan = self.reconstruct(rearrange(x, "b k d -> b (k d)"))
+        return rearrange(plan, "b (s c) -> b s c", s=PLAN_STEPS), weights.mean(1)
+
+    def loss(self, plan: Tensor, weights: Tensor, proposals: Tensor, target: Tensor) -> Tensor:
+        return F.l1_loss(plan, target)
+
+
+class ClassifierSelector(nn.Module):
+    def __init__(self, num_proposals: int, d_model: int, num_heads: int, ffn_dim: int) -> None:
+        super().__init__()
+        self.embed = _proposal_mlp(d_model)
+        self.layer = DecoderLayer(d_model, num_heads, ffn_dim, independent_queries=True)
+        self.score = nn.Linear(d_model, 1)
+        init_weights(self)
+
+    def forward(self, proposals: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+        x, _ = self.layer(self.embed(rearrange(proposals, "b k s c -> b k (s c)")), context)
+        logits = self.score(x).squeeze(-1)
+        best = logits.argmax(-1)
+        return proposals[torch.arange(len(best), device=best.device), best], logits.softmax(-1)
+
+    def loss(self, plan: Tensor, weights: Tensor, proposals: Tensor, target: Tensor) -> Tensor:
+        nearest = (proposals - target[:, None]).abs().flatten(2).mean(-1).argmin(-1)
+        return F.nll_loss(weights.clamp_min(1e-8).log(), nearest)
+
+
+class AveragingSelector(nn.Module):
+    def forward(self, proposals: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+        k = proposals.shape[1]
+        return proposals.mean(1), torch.full(proposals.shape[:2], 1.0 / k, device=proposals.device)
+
+    def loss(self, plan: Tensor, weights: Tensor, proposals: Tensor, target: Tensor) -> Tensor:
+        return plan.new_zeros(())

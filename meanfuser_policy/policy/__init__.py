@@ -1,0 +1,1 @@
+"""The LeRobot face of MeanFuser, in LeRobot's three-file layout (``lerobot/policies/diffusion/``)."""
