@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> None:
         item = ds[int(i)]
         frames.append({
             "image": (item["observation.images.bev"].permute(1, 2, 0).numpy() * 255).astype(np.uint8),
-            "label": item["label.bev_semantic"].numpy(),
+            "label": item["observation.bev_semantic"].numpy(),
             "plan": item["action"].reshape(8, 3).numpy(),
             "title": f"{item['task']} ep {int(item['episode_index'])} t={float(item['timestamp']):.1f}s",
         })

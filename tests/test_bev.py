@@ -10,7 +10,7 @@ def test_ego_box_sits_where_the_spec_says():
     spec = BevSpec()
     env = PlanTrackingEnv(scenario="highway")
     obs, _ = env.reset(seed=0)
-    rows, cols = np.nonzero(obs["label.bev_semantic"] == EGO)
+    rows, cols = np.nonzero(obs["observation.bev_semantic"] == EGO)
     # 5 m x 2 m at 1.28 px/m, centred 25 m above the bottom edge, heading up.
     assert abs(rows.mean() - spec.front_m * spec.pixels_per_meter) < 1.0
     assert abs(cols.mean() - spec.width_px / 2) < 1.0
@@ -20,7 +20,7 @@ def test_ego_box_sits_where_the_spec_says():
 def test_highway_label_has_road_lines_and_vehicles_and_the_image_is_not_black():
     env = PlanTrackingEnv(scenario="highway")
     obs, _ = env.reset(seed=0)
-    counts = np.bincount(obs["label.bev_semantic"].ravel(), minlength=len(SEMANTIC_CLASSES))
+    counts = np.bincount(obs["observation.bev_semantic"].ravel(), minlength=len(SEMANTIC_CLASSES))
     assert all(counts[SEMANTIC_CLASSES.index(c)] > 0 for c in ("off_road", "road", "lane_line", "vehicle", "ego"))
     image = obs["observation.images.bev"]
     assert image.std() > 10 and image.mean() > 40
@@ -29,7 +29,7 @@ def test_highway_label_has_road_lines_and_vehicles_and_the_image_is_not_black():
 def test_label_follows_the_ego_heading_on_a_roundabout():
     env = PlanTrackingEnv(scenario="roundabout")
     obs, _ = env.reset(seed=0)
-    label = obs["label.bev_semantic"]
+    label = obs["observation.bev_semantic"]
     spec = env.bev_spec
     ego_row, ego_col = int(spec.front_m * spec.pixels_per_meter), spec.width_px // 2
     # The entry lane runs along the ego's heading: road just ahead of the ego box.

@@ -37,7 +37,7 @@ def batch(seed: int = 0) -> dict:
         "observation.images.bev": torch.randn(B, 3, 128, 64, generator=g),
         "observation.state": torch.randn(B, 7, generator=g),
         "action": straight_plans(B, seed).reshape(B, 24),
-        "label.bev_semantic": torch.randint(0, 5, (B, 128, 64), generator=g),
+        "observation.bev_semantic": torch.randint(0, 5, (B, 128, 64), generator=g),
     }
 
 

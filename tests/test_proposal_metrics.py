@@ -38,5 +38,5 @@ def test_proposals_leaving_the_road_are_flagged_on_the_semantic_label():
     obs, _ = env.reset(seed=0)
     lateral = env.ego.lane.width_at(0) * 3 + 10.0  # beyond every lane, on either side
     props = lane_plans([0.0, lateral, -lateral]) * np.array([0.5, 1.0, 1.0])  # slow: stays inside the view
-    flags = proposals_off_road(props, obs["label.bev_semantic"], env.bev_spec)
+    flags = proposals_off_road(props, obs["observation.bev_semantic"], env.bev_spec)
     assert flags.tolist() == [False, True, True]

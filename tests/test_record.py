@@ -31,7 +31,7 @@ def test_recorded_dataset_loads_offline_with_the_contract_shapes(tiny):
     assert batch["observation.images.bev"].shape == (6, 3, 128, 64)
     assert batch["observation.images.bev"].dtype == torch.float32 and batch["observation.images.bev"].max() <= 1.0
     assert batch["observation.state"].shape == (6, 7) and batch["observation.state"].dtype == torch.float32
-    assert batch["label.bev_semantic"].shape == (6, 128, 64)
+    assert batch["observation.bev_semantic"].shape == (6, 128, 64)
     assert batch["action"].shape == (6, 24) and batch["action"].dtype == torch.float32
     assert set(batch["task"]) == {"highway", "merge"}
     plans = batch["action"].reshape(6, 8, 3)
@@ -50,7 +50,7 @@ def test_same_arguments_give_identical_data(tiny, tmp_path):
     record(again, "local/again", ["highway", "merge"], episodes=1, env_config=ENV, perturbation=PerturbationConfig(prob=0.3))
     a, b = load(tiny), load(again)
     for i in range(len(a)):
-        for key in ("observation.images.bev", "observation.state", "label.bev_semantic", "action", "meta.perturbed"):
+        for key in ("observation.images.bev", "observation.state", "observation.bev_semantic", "action", "meta.perturbed"):
             torch.testing.assert_close(a[i][key], b[i][key], rtol=0, atol=0)
 
 
@@ -90,23 +90,21 @@ def test_lerobot_training_dataloader_reads_it_with_delta_timestamps(tiny):
     from lerobot.configs.train import TrainPipelineConfig
     from lerobot.datasets.factory import make_dataset
     from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
-    from lerobot.utils.feature_utils import dataset_to_policy_features
 
     cfg = TrainPipelineConfig(dataset=DatasetConfig(repo_id="local/tiny", root=str(tiny)), policy=DiffusionConfig(push_to_hub=False, device="cpu"))
     ds = make_dataset(cfg)
     batch = next(iter(torch.utils.data.DataLoader(ds, batch_size=2)))
     assert batch["observation.state"].shape[:2] == (2, cfg.policy.n_obs_steps)
     assert batch["action"].shape[-1] == 24
-    # The semantic label travels in the batch but is no policy input.
-    assert "label.bev_semantic" in batch
-    assert "label.bev_semantic" not in dataset_to_policy_features(ds.meta.features)
+    # The semantic label travels in the batch (LeRobot's processors keep observation.* keys only).
+    assert "observation.bev_semantic" in batch
 
 
 def real_frame(episode) -> dict:
     frame = episode.frames[0]
     return {
         "observation.images.bev": frame["observation.images.bev"], "observation.state": frame["observation.state"],
-        "label.bev_semantic": frame["label.bev_semantic"], "action": frame["action"],
+        "observation.bev_semantic": frame["observation.bev_semantic"], "action": frame["action"],
         "meta.seed": np.array([episode.seed]), "meta.style": episode.style.as_array(), "meta.perturbed": np.array([0]),
     }
 

@@ -1,7 +1,8 @@
 """The LeRobotDataset features of the driving demonstrations (DESIGN.md section 4).
 
-Keys starting with ``observation.`` are what a policy sees; ``label.bev_semantic`` is the map head's
-target (privileged, not a policy input); ``action`` is the flattened (24,) expert plan; ``meta.*`` keys are per-frame copies of episode metadata so that a training job can filter or
+Keys starting with ``observation.`` are what a policy may see, except ``observation.bev_semantic``: the
+map head's privileged training target, kept under ``observation.*`` only so that LeRobot's processors
+pass it to the policy (see :mod:`meanfuser_policy.envs.plan_tracking_env`); ``action`` is the flattened (24,) expert plan; ``meta.*`` keys are per-frame copies of episode metadata so that a training job can filter or
 weight frames (LeRobot's ``dataset_to_policy_features`` ignores them as policy inputs).
 """
 

@@ -5,11 +5,12 @@ Observation (a dict with the dataset's keys, :mod:`meanfuser_policy.data.feature
 - ``observation.images.bev``: ``(H, W, 3)`` uint8, highway-env's rendering around the ego, ego heading up;
 - ``observation.state``: ``(7,)`` float32 = speed [m/s], longitudinal acceleration [m/s^2],
   yaw rate [rad/s, left positive], driving command one-hot (left, straight, right, unknown);
-- ``label.bev_semantic``: ``(H, W)`` uint8 semantic label from the exact sim state
-  (:data:`meanfuser_policy.envs.bev.SEMANTIC_CLASSES`), the map auxiliary head's target. It is
-  privileged, so its key is outside ``observation.*``: LeRobot's ``dataset_to_policy_features`` then keeps
-  it out of every policy's inputs (it would otherwise become a per-pixel normalised state), while
-  training batches still carry it.
+- ``observation.bev_semantic``: ``(H, W)`` uint8 semantic label from the exact sim state
+  (:data:`meanfuser_policy.envs.bev.SEMANTIC_CLASSES`), the map auxiliary head's TRAINING TARGET, not a
+  policy input (it is privileged). Its key is under ``observation.*`` because LeRobot's processor
+  pipeline drops every other key of a training batch before the policy sees it (``batch_to_transition``
+  keeps ``observation.*``, ``action`` and a fixed list of metadata keys), on ``--resume`` too;
+  MeanFuserConfig's default ``input_features`` leave it out, so no policy reads it.
 
 Action: ``(8, 3)`` float ego-frame plan (x forward, y left, heading), poses 0.5 s apart; the flattened
 ``(24,)`` LeRobot action is accepted too. A :class:`~meanfuser_policy.envs.tracker.PlanTracker` turns it
@@ -46,7 +47,7 @@ from meanfuser_policy.envs.tracker import PLAN_DT, PLAN_HORIZON_STEPS, PlanTrack
 
 OBS_BEV = "observation.images.bev"
 OBS_STATE = "observation.state"
-LABEL_SEMANTIC = "label.bev_semantic"
+LABEL_SEMANTIC = "observation.bev_semantic"
 STATE_NAMES = ("speed", "acceleration", "yaw_rate", *(f"command_{c}" for c in COMMANDS))
 
 SUBSTEPS = int(round(PLAN_DT * SIMULATION_FREQUENCY))

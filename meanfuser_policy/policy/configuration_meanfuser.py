@@ -44,7 +44,12 @@ def default_output_features() -> dict[str, PolicyFeature]:
 @dataclass
 class MeanFuserConfig(PreTrainedConfig):
     """MeanFuser policy configuration. Inputs: ``observation.images.bev`` and ``observation.state``;
-    output: ``action``, the flattened (24,) ego-frame plan; training also reads ``label.bev_semantic``."""
+    output: ``action``, the flattened (24,) ego-frame plan; training also reads the map target
+    ``observation.bev_semantic``, which the default ``input_features`` leave out of the inputs (LeRobot's
+    ``make_policy`` only fills ``input_features`` from the dataset when they are empty)."""
+
+    input_features: dict[str, PolicyFeature] = field(default_factory=default_input_features)
+    output_features: dict[str, PolicyFeature] = field(default_factory=default_output_features)
 
     # Normalisation: images and ego status by dataset mean/std; the plan is modelled raw (the codec
     # normalises it with its own fitted statistics).

@@ -2,7 +2,7 @@
 
 Batches arrive preprocessed by :mod:`meanfuser_policy.policy.processor_meanfuser`: ``observation.images.bev``
 ``(B, 3, H, W)`` and ``observation.state`` ``(B, 7)`` normalised, ``action`` ``(B, 24)`` raw, and in
-training ``label.bev_semantic`` ``(B, H, W)`` class indices.
+training ``observation.bev_semantic`` ``(B, H, W)`` class indices.
 
 The codec statistics and the GMN are fitted on the training dataset's plans when the policy is built
 for training (``lerobot-train`` passes ``dataset_meta``): the ``action`` column is read from the
