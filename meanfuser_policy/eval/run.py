@@ -201,7 +201,7 @@ def _save_pictures(episode: _Episode, prefix: Path, policy_name: str) -> None:
 def main(argv: list[str] | None = None) -> dict:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--policy", default="reference", help=f"registered policy name ({', '.join(registry.list_policies())})")
+    p.add_argument("--policy", default="reference", help=f"registered name ({', '.join(registry.list_policies())}) or a checkpoint path")
     p.add_argument("--scenarios", nargs="+", default=["highway", "merge"])
     p.add_argument("--episodes", type=int, default=100, help="episodes per scenario")
     p.add_argument("--split", default="test", help="seed range (datasets/README.md); checkpoint selection uses val")
@@ -212,9 +212,9 @@ def main(argv: list[str] | None = None) -> dict:
     args = p.parse_args(argv)
     if args.episodes < 1:
         raise SystemExit(f"--episodes: expected >= 1, got {args.episodes}")
-    if args.policy not in registry.list_policies():
-        raise SystemExit(f"--policy: unknown {args.policy!r}; registered: {registry.list_policies()}")
-    out = args.out or Path("outputs/eval") / args.policy
+    if args.policy not in registry.list_policies() and not Path(args.policy).exists():
+        raise SystemExit(f"--policy: unknown {args.policy!r}; registered: {registry.list_policies()}, or a checkpoint path")
+    out = args.out or Path("outputs/eval") / Path(args.policy).name
     out.mkdir(parents=True, exist_ok=True)
     seeds = split_seeds(args.split, args.first_episode, args.episodes)
     spare = split_seeds(args.split, args.first_episode + args.episodes, SPARE_SEEDS * args.workers)

@@ -1,0 +1,72 @@
+"""The TensorDict face of a trained LeRobot planner: a module a TorchRL collector can run.
+
+``MeanFuserActor`` reads the plan-tracking env's observations, applies the checkpoint's own LeRobot
+preprocessor (the normalisation it was trained with), plans, and writes:
+
+- ``action``: ``(*B, 8, 3)`` the final ego-frame plan;
+- ``("planner", "proposals")``: ``(*B, K, 8, 3)`` the K proposals (one per GMN component);
+- ``("planner", "weights")``: ``(*B, K)`` the selector's per-proposal weights (ARM: attention received
+  in its last layer; classifier: softmax scores; averaging: 1 / K).
+
+Inputs: ``observation.images.bev`` ``(*B, H, W, 3)`` uint8 and ``observation.state`` ``(*B, 7)`` float,
+as the env (:mod:`meanfuser_policy.envs.plan_tracking_env`) emits them; ``*B`` may be empty.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from einops import rearrange
+from lerobot.policies.factory import make_pre_post_processors
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+
+from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, OBS_STATE
+from meanfuser_policy.eval.policies import ACTION, PROPOSALS
+from meanfuser_policy.policy.modeling_meanfuser import MeanFuserPolicy
+
+WEIGHTS = ("planner", "weights")
+
+
+def check_observation(key: str, value: torch.Tensor) -> None:
+    """Raise ``ValueError`` naming the key if an observation holds NaN or inf."""
+    if value.is_floating_point() and not torch.isfinite(value).all():
+        bad = (~torch.isfinite(value)).nonzero()[0].tolist()
+        raise ValueError(f"observation {key!r}: expected finite values, got {value[tuple(bad)].item()} at index {tuple(bad)}")
+
+
+class MeanFuserActor(TensorDictModuleBase):
+    """``td -> td`` with the keys of the module docstring; build it with :meth:`from_pretrained`."""
+
+    in_keys = [OBS_BEV, OBS_STATE]
+    out_keys = [ACTION, PROPOSALS, WEIGHTS]
+
+    def __init__(self, policy: MeanFuserPolicy, preprocessor) -> None:
+        super().__init__()
+        self.policy = policy.eval()
+        self.preprocessor = preprocessor
+
+    @classmethod
+    def from_pretrained(cls, path: str | Path, device: str = "cpu") -> MeanFuserActor:
+        """Load a ``save_pretrained`` directory (policy + ``policy_preprocessor.json``)."""
+        policy = MeanFuserPolicy.from_pretrained(str(path))
+        policy.config.device = device
+        policy.to(device)
+        preprocessor, _ = make_pre_post_processors(policy.config, pretrained_path=str(path), preprocessor_overrides={"device_processor": {"device": device}})
+        return cls(policy, preprocessor)
+
+    @torch.no_grad()
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        image, state = td.get(OBS_BEV), td.get(OBS_STATE)
+        check_observation(OBS_STATE, state)
+        if image.shape[-1] != 3 or image.ndim < 3:
+            raise ValueError(f"observation {OBS_BEV!r}: expected (..., H, W, 3), got {tuple(image.shape)}")
+        batch_shape = state.shape[:-1]
+        image = rearrange(image.reshape(-1, *image.shape[-3:]), "b h w c -> b c h w").float() / 255.0
+        batch = self.preprocessor({OBS_BEV: image, OBS_STATE: state.reshape(-1, state.shape[-1]).float()})
+        out = self.policy.plan(batch)
+        td.set(ACTION, out["action"].reshape(*batch_shape, *out["action"].shape[1:]).to(state.device))
+        td.set(PROPOSALS, out["proposals"].reshape(*batch_shape, *out["proposals"].shape[1:]).to(state.device))
+        td.set(WEIGHTS, out["weights"].reshape(*batch_shape, *out["weights"].shape[1:]).to(state.device))
+        return td

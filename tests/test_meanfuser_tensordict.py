@@ -1,0 +1,74 @@
+"""The TensorDict face of MeanFuser and the registry's checkpoint entries, in a TorchRL collector."""
+
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.collectors import Collector
+
+from meanfuser_policy import registry
+from meanfuser_policy.eval.torchrl_env import make_env
+from meanfuser_policy.policy.tensordict_module import MeanFuserActor
+
+from test_meanfuser_policy import make_policy
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    from lerobot.policies.factory import make_pre_post_processors
+
+    policy = make_policy()
+    stats = {
+        "observation.images.bev": {"mean": torch.full((3, 1, 1), 0.5), "std": torch.full((3, 1, 1), 0.25)},
+        "observation.state": {"mean": torch.zeros(7), "std": torch.ones(7)},
+    }
+    pre, post = make_pre_post_processors(policy.config, dataset_stats=stats)
+    run = tmp_path_factory.mktemp("run")
+    path = run / "checkpoints" / "last" / "pretrained_model"
+    for part in (policy, pre, post):
+        part.save_pretrained(path)
+    return run
+
+
+def observation(batch=()):
+    return TensorDict(
+        {"observation.images.bev": torch.randint(0, 255, (*batch, 128, 64, 3), dtype=torch.uint8),
+         "observation.state": torch.tensor([20.0, 0, 0, 0, 1, 0, 0]).expand(*batch, 7).clone()},
+        batch_size=batch,
+    )
+
+
+def test_actor_writes_plan_proposals_and_weights(checkpoint):
+    actor = registry.make_policy(str(checkpoint))  # a run directory resolves to checkpoints/last
+    assert isinstance(actor, MeanFuserActor)
+    out = actor(observation())
+    assert out["action"].shape == (8, 3) and out["planner", "proposals"].shape == (4, 8, 3) and out["planner", "weights"].shape == (4,)
+    out = actor(observation((3,)))
+    assert out["action"].shape == (3, 8, 3) and out["planner", "proposals"].shape == (3, 4, 8, 3)
+
+
+def test_actor_names_a_nan_observation(checkpoint):
+    actor = registry.make_policy(str(checkpoint))
+    td = observation()
+    td["observation.state"][0] = float("nan")
+    with pytest.raises(ValueError, match="observation 'observation.state'.*nan"):
+        actor(td)
+
+
+def test_named_checkpoints_and_missing_locations(checkpoint):
+    registry.register_checkpoint("test-meanfuser", checkpoint, overwrite=True)
+    assert "test-meanfuser" in registry.list_policies() and "meanfuser" in registry.list_policies()
+    assert isinstance(registry.make_policy("test-meanfuser"), MeanFuserActor)
+    with pytest.raises(FileNotFoundError, match="no config.json"):
+        registry.resolve_checkpoint(checkpoint / "checkpoints")
+    with pytest.raises(FileNotFoundError, match="local cache"):
+        registry.resolve_checkpoint("nobody/no-such-meanfuser")
+
+
+def test_actor_drives_in_a_torchrl_collector(checkpoint):
+    actor = registry.make_policy(str(checkpoint))
+    env = make_env("highway", {"duration": 2.0}, privileged=False, episode_seeds=[2_000_000])
+    collector = Collector(env, actor, frames_per_batch=2, total_frames=2)
+    batch = next(iter(collector))
+    collector.shutdown()
+    assert batch["action"].shape == (2, 8, 3) and batch["planner", "proposals"].shape == (2, 4, 8, 3)
+    assert torch.isfinite(batch["next", "observation.state"]).all()
