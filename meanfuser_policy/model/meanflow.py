@@ -88,7 +88,10 @@ class MeanFlow:
         z = (1 - tt) * x + tt * e
         v = e - x
         tangents = (v, torch.zeros_like(r), torch.ones_like(t))
-        if self.config.jvp_mode == "func":
+        if torch.equal(r, t):  # (t - r) du/dt vanishes: plain flow matching, no JVP to pay for
+            pred = u(z, r, t)
+            dudt = torch.zeros_like(pred)
+        elif self.config.jvp_mode == "func":
             with torch.no_grad():
                 _, dudt = torch.func.jvp(u, (z, r, t), tangents)
             pred = u(z, r, t)

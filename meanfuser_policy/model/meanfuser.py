@@ -46,7 +46,7 @@ class MeanFuserModel(nn.Module):
             self.prior = StandardGaussianPrior(c.num_proposals)
         self.head = MeanFlowHead(c.d_model, c.num_heads, c.head_ffn_dim, self.encoder.num_bev_tokens + c.num_context_tokens)
         if c.selector == "arm":
-            self.selector = AdaptiveReconstruction(c.num_proposals, c.d_model, c.num_heads, c.arm_ffn_dim, c.arm_layers)
+            self.selector = AdaptiveReconstruction(c.num_proposals, c.d_model, c.num_heads, c.arm_ffn_dim, c.arm_layers, c.arm_hidden_dim)
         elif c.selector == "classifier":
             self.selector = ClassifierSelector(c.num_proposals, c.d_model, c.num_heads, c.arm_ffn_dim)
         else:

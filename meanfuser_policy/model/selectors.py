@@ -33,12 +33,14 @@ def _proposal_mlp(d_model: int) -> nn.Module:
 
 
 class AdaptiveReconstruction(nn.Module):
-    def __init__(self, num_proposals: int, d_model: int, num_heads: int, ffn_dim: int, num_layers: int = 3) -> None:
+    def __init__(
+        self, num_proposals: int, d_model: int, num_heads: int, ffn_dim: int, num_layers: int = 3, hidden_dim: int = 1024
+    ) -> None:
         super().__init__()
         self.embed = _proposal_mlp(d_model)
         self.layers = nn.ModuleList(DecoderLayer(d_model, num_heads, ffn_dim) for _ in range(num_layers))
         self.reconstruct = nn.Sequential(
-            nn.Linear(num_proposals * d_model, 1024), nn.SiLU(), nn.Linear(1024, 128), nn.SiLU(),
+            nn.Linear(num_proposals * d_model, hidden_dim), nn.SiLU(), nn.Linear(hidden_dim, 128), nn.SiLU(),
             nn.Linear(128, 128), nn.SiLU(), nn.Linear(128, FLAT),
         )
         init_weights(self)

@@ -104,6 +104,8 @@ class MeanFuserConfig(PreTrainedConfig):
     """``"arm"`` (MeanFuser), ``"classifier"`` (M0/M1) or ``"average"`` (M3)."""
     arm_layers: int = 3
     arm_ffn_dim: int = 512
+    arm_hidden_dim: int = 1024
+    """First hidden layer of the ARM's reconstruction MLP over the K flattened tokens (public code: 1024)."""
 
     # Losses (public code: 7 / 2 / 1).
     meanflow_loss_weight: float = 7.0
