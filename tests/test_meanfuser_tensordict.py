@@ -72,3 +72,18 @@ def test_actor_drives_in_a_torchrl_collector(checkpoint):
     collector.shutdown()
     assert batch["action"].shape == (2, 8, 3) and batch["planner", "proposals"].shape == (2, 4, 8, 3)
     assert torch.isfinite(batch["next", "observation.state"]).all()
+
+
+def test_checkpoint_selection_uses_validation_seeds(checkpoint, tmp_path):
+    import shutil
+
+    from meanfuser_policy.data.splits import split_of_seed
+    from meanfuser_policy.eval.select_checkpoint import select
+
+    run = tmp_path / "run"
+    for step in ("000001", "000002"):
+        shutil.copytree(checkpoint / "checkpoints" / "last" / "pretrained_model", run / "checkpoints" / step / "pretrained_model")
+    decision = select(run, ["highway"], episodes=1, workers=1, duration=1.0)
+    assert decision["best"] in ("000001", "000002") and (run / "best" / "model.safetensors").exists()
+    rows = (run / "selection" / "000001" / "highway.jsonl").read_text().splitlines()
+    assert all(split_of_seed(__import__("json").loads(r)["seed"]) == "val" for r in rows)

@@ -111,6 +111,7 @@ def evaluate_scenario(
     env_config: dict | None = None,
 ) -> list[dict]:
     """Run the episodes of ``seeds`` not yet in ``<out>/<scenario>.jsonl``; returns every row of that file."""
+    out.mkdir(parents=True, exist_ok=True)
     path = out / f"{scenario}.jsonl"
     rows = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
     todo = [s for s in seeds if s not in {r["seed"] for r in rows}]

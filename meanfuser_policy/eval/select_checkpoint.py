@@ -31,7 +31,7 @@ def checkpoints(run: Path) -> list[Path]:
     return found
 
 
-def select(run: Path, scenarios: list[str], episodes: int, workers: int = 2) -> dict:
+def select(run: Path, scenarios: list[str], episodes: int, workers: int = 2, duration: float | None = None) -> dict:
     seeds = split_seeds("val", 0, episodes)
     spare = split_seeds("val", episodes, SPARE_SEEDS * workers)
     table = {}
@@ -39,7 +39,7 @@ def select(run: Path, scenarios: list[str], episodes: int, workers: int = 2) -> 
         step = ckpt.parent.name
         scores = {}
         for scenario in scenarios:
-            rows = evaluate_scenario(str(ckpt), scenario, seeds, spare, run / "selection" / step, workers)
+            rows = evaluate_scenario(str(ckpt), scenario, seeds, spare, run / "selection" / step, workers, {"duration": duration})
             summary = summarize([r for r in rows if r["seed"] in set(seeds)])
             scores[scenario] = {"episode_pdms": summary["episode_pdms"]["mean"], "collision": summary["collision"]["mean"]}
         table[step] = {"scenarios": scores, "score": float(np.mean([s["episode_pdms"] for s in scores.values()]))}
@@ -61,8 +61,9 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--scenarios", nargs="+", default=["highway", "merge"])
     p.add_argument("--episodes", type=int, default=10, help="validation episodes per scenario and checkpoint")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--duration", type=float, default=None, help="episode time limit [s]; default per scenario")
     args = p.parse_args(argv)
-    decision = select(args.run, args.scenarios, args.episodes, args.workers)
+    decision = select(args.run, args.scenarios, args.episodes, args.workers, args.duration)
     print(json.dumps({k: v for k, v in decision.items() if k != "checkpoints"}))
     return decision
 
