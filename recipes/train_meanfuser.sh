@@ -3,7 +3,8 @@
 # the checkpoint on the validation seeds (never the test seeds). Rerunning resumes an unfinished run.
 #
 #   PROFILE=cpu (default): the 2-core recipe. Small widths (the shipped checkpoint is a few MB), batch 32,
-#     STEPS=3000; measured cost in reports/meanfuser.md.
+#     STEPS=2000 and a higher learning rate (5e-4 instead of the public 2e-4) for the short run; measured
+#     cost in reports/meanfuser.md.
 #   PROFILE=gpu: the paper-sized widths (d_model 128, FFN 1024, ARM MLP 1024) with a ResNet-34 backbone,
 #     batch 256, 30,000 steps.
 set -euo pipefail
@@ -15,13 +16,13 @@ DATA=${DATA:-data/demos_train}
 OUT=${OUT:-outputs/train/meanfuser}
 SEED=${SEED:-1000}
 case "$PROFILE" in
-  cpu) STEPS=${STEPS:-3000}; BATCH=${BATCH:-32}; DEVICE=cpu
-       SIZE=(--policy.encoder_ffn_dim=256 --policy.head_ffn_dim=512 --policy.arm_ffn_dim=256 --policy.arm_hidden_dim=256) ;;
+  cpu) STEPS=${STEPS:-2000}; BATCH=${BATCH:-32}; DEVICE=cpu
+       SIZE=(--policy.encoder_ffn_dim=256 --policy.head_ffn_dim=512 --policy.arm_ffn_dim=256 --policy.arm_hidden_dim=256 --policy.optimizer_lr=5e-4) ;;
   gpu) STEPS=${STEPS:-30000}; BATCH=${BATCH:-256}; DEVICE=cuda
        SIZE=(--policy.backbone=resnet34 --policy.encoder_ffn_dim=1024 --policy.arm_ffn_dim=1024) ;;
   *) echo "PROFILE: expected cpu or gpu, got '$PROFILE'" >&2; exit 2 ;;
 esac
-SAVE_FREQ=$(( STEPS / 5 ))
+SAVE_FREQ=$(( STEPS / 4 ))
 FINAL="$OUT/checkpoints/$(printf '%06d' "$STEPS")/pretrained_model/model.safetensors"
 if [ -f "$FINAL" ]; then
   echo "training done: $FINAL"
@@ -33,4 +34,4 @@ else
     --policy.scheduler_decay_steps="$STEPS" --save_freq="$SAVE_FREQ" --log_freq=50 --num_workers=1 \
     --wandb.enable=false --output_dir="$OUT" --job_name=meanfuser "${SIZE[@]}"
 fi
-.venv/bin/python -m meanfuser_policy.eval.select_checkpoint --run "$OUT" --episodes "${VAL_EPISODES:-10}"
+.venv/bin/python -m meanfuser_policy.eval.select_checkpoint --run "$OUT" --episodes "${VAL_EPISODES:-10}" --last "${SELECT_LAST:-2}"

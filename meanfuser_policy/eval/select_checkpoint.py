@@ -1,7 +1,7 @@
 """Choose a training run's checkpoint closed loop on the VALIDATION seeds, never the test seeds.
 
 ``python -m meanfuser_policy.eval.select_checkpoint --run outputs/train/meanfuser``: every saved
-checkpoint of the LeRobot run (``checkpoints/<step>/pretrained_model``) drives ``--episodes`` validation
+checkpoint (or the ``--last`` N) of the LeRobot run (``checkpoints/<step>/pretrained_model``) drives ``--episodes`` validation
 episodes per scenario; the one with the best mean episode-level PDMS over the scenarios wins (ties: the
 later step). Rows go to ``<run>/selection/<step>/<scenario>.jsonl`` as they finish (a rerun resumes),
 the decision to ``<run>/selection.json``, and ``<run>/best`` links to the winner.
@@ -31,11 +31,13 @@ def checkpoints(run: Path) -> list[Path]:
     return found
 
 
-def select(run: Path, scenarios: list[str], episodes: int, workers: int = 2, duration: float | None = None) -> dict:
+def select(
+    run: Path, scenarios: list[str], episodes: int, workers: int = 2, duration: float | None = None, last: int | None = None
+) -> dict:
     seeds = split_seeds("val", 0, episodes)
     spare = split_seeds("val", episodes, SPARE_SEEDS * workers)
     table = {}
-    for ckpt in checkpoints(run):
+    for ckpt in checkpoints(run)[-last if last else 0 :]:
         step = ckpt.parent.name
         scores = {}
         for scenario in scenarios:
@@ -62,8 +64,9 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--episodes", type=int, default=10, help="validation episodes per scenario and checkpoint")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--duration", type=float, default=None, help="episode time limit [s]; default per scenario")
+    p.add_argument("--last", type=int, default=None, help="only the last N checkpoints (default: all)")
     args = p.parse_args(argv)
-    decision = select(args.run, args.scenarios, args.episodes, args.workers, args.duration)
+    decision = select(args.run, args.scenarios, args.episodes, args.workers, args.duration, args.last)
     print(json.dumps({k: v for k, v in decision.items() if k != "checkpoints"}))
     return decision
 
