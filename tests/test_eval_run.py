@@ -54,3 +54,15 @@ def test_summary_intervals_respect_score_bounds_and_rates_use_wilson():
     assert s["episode_pdms"]["mean"] == pytest.approx(2 / 3)
     assert 0.0 <= s["episode_pdms"]["low"] and s["episode_pdms"]["high"] <= 1.0
     assert s["collision"]["mean"] == pytest.approx(1 / 3) and 0.0 < s["collision"]["low"] < 1 / 3 < s["collision"]["high"] < 1.0
+
+
+def test_a_cut_off_last_result_line_is_dropped_and_rerun(tmp_path):
+    from meanfuser_policy.eval.run import _read_rows
+
+    path = tmp_path / "highway.jsonl"
+    path.write_text('{"seed": 1, "episode_pdms": 0.9}\n{"seed": 2, "episode_pd')
+    assert _read_rows(path) == [{"seed": 1, "episode_pdms": 0.9}]
+    assert path.read_text() == '{"seed": 1, "episode_pdms": 0.9}\n'
+    path.write_text('{"seed": 1\n{"seed": 2}\n')
+    with pytest.raises(ValueError, match="line 1 is not JSON"):
+        _read_rows(path)

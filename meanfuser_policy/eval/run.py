@@ -106,6 +106,23 @@ def _finish(episode: _Episode, duration: float) -> dict:
     return row
 
 
+def _read_rows(path: Path) -> list[dict]:
+    """Finished rows of a results file; a last line cut short by a killed run is dropped (its episode reruns)."""
+    if not path.exists():
+        return []
+    lines = path.read_text().splitlines()
+    rows = []
+    for i, line in enumerate(lines):
+        try:
+            rows.append(json.loads(line))
+        except json.JSONDecodeError:
+            if i != len(lines) - 1:
+                raise ValueError(f"{path}: line {i + 1} is not JSON; only a last, cut-off line is tolerated") from None
+            logger.warning("%s: dropping a cut-off last line; that episode runs again", path)
+            path.write_text("".join(f"{json.dumps(r)}\n" for r in rows))
+    return rows
+
+
 def evaluate_scenario(
     policy_name: str, scenario: str, seeds: list[int], spare: list[int], out: Path, workers: int = 1,
     env_config: dict | None = None,
@@ -113,7 +130,7 @@ def evaluate_scenario(
     """Run the episodes of ``seeds`` not yet in ``<out>/<scenario>.jsonl``; returns every row of that file."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{scenario}.jsonl"
-    rows = [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+    rows = _read_rows(path)
     todo = [s for s in seeds if s not in {r["seed"] for r in rows}]
     if not todo:
         return rows
