@@ -3,8 +3,9 @@
 # the checkpoint on the validation seeds (never the test seeds). Rerunning resumes an unfinished run.
 #
 #   PROFILE=cpu (default): the 2-core recipe. Small widths (the shipped checkpoint is a few MB), batch 32,
-#     STEPS=2000 and a higher learning rate (5e-4 instead of the public 2e-4) for the short run; measured
-#     cost in reports/meanfuser.md.
+#     STEPS=5000 (about 29 minutes alone on 2 cores; 2000 steps still drifted off the road) and a higher
+#     learning rate (5e-4 instead of the public 2e-4) for the short run; see reports/meanfuser.md.
+#     Run nothing else meanwhile: an evaluation beside it made a step 7x slower (thread oversubscription).
 #   PROFILE=gpu: the paper-sized widths (d_model 128, FFN 1024, ARM MLP 1024) with a ResNet-34 backbone,
 #     batch 256, 30,000 steps.
 set -euo pipefail
@@ -16,7 +17,7 @@ DATA=${DATA:-data/demos_train}
 OUT=${OUT:-outputs/train/meanfuser}
 SEED=${SEED:-1000}
 case "$PROFILE" in
-  cpu) STEPS=${STEPS:-2000}; BATCH=${BATCH:-32}; DEVICE=cpu
+  cpu) STEPS=${STEPS:-5000}; BATCH=${BATCH:-32}; DEVICE=cpu
        SIZE=(--policy.encoder_ffn_dim=256 --policy.head_ffn_dim=512 --policy.arm_ffn_dim=256 --policy.arm_hidden_dim=256 --policy.optimizer_lr=5e-4) ;;
   gpu) STEPS=${STEPS:-30000}; BATCH=${BATCH:-256}; DEVICE=cuda
        SIZE=(--policy.backbone=resnet34 --policy.encoder_ffn_dim=1024 --policy.arm_ffn_dim=1024) ;;

@@ -87,3 +87,14 @@ def test_checkpoint_selection_uses_validation_seeds(checkpoint, tmp_path):
     assert decision["best"] in ("000001", "000002") and (run / "best" / "model.safetensors").exists()
     rows = (run / "selection" / "000001" / "highway.jsonl").read_text().splitlines()
     assert all(split_of_seed(__import__("json").loads(r)["seed"]) == "val" for r in rows)
+
+
+def test_the_shipped_checkpoint_loads_by_name_and_plans():
+    actor = registry.make_policy("meanfuser")
+    assert registry.resolve_checkpoint(registry.DEFAULT_CHECKPOINT) == registry.DEFAULT_CHECKPOINT
+    torch.manual_seed(0)
+    out = actor(observation((2,)))
+    k = actor.policy.config.num_proposals
+    assert out["action"].shape == (2, 8, 3) and out["planner", "proposals"].shape == (2, k, 8, 3)
+    assert bool(actor.policy.model.prior.fitted) and torch.isfinite(out["action"]).all()
+    assert out["action"][..., -1, 0].min() > 0  # it drives forward
