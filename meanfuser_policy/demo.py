@@ -1,6 +1,6 @@
 """The README main job: record demonstrations, train MeanFuser with lerobot-train, drive it closed loop.
 
-``python -m meanfuser_policy.demo --out outputs/demo`` (about 15 minutes on 2 CPU cores):
+``python -m meanfuser_policy.demo --out outputs/demo`` (6.5 minutes measured on 2 CPU cores):
 
 1. records highway and merge demonstrations into ``<out>/dataset`` (a LeRobotDataset v3.0, train seeds)
    and pictures some frames in ``<out>/scenes.png``;
@@ -8,7 +8,7 @@
 3. evaluates the last checkpoint closed loop on held-out test seeds with the TorchRL evaluation command
    into ``<out>/eval`` and prints the metric table and the pictures' paths.
 
-``--quick`` shrinks every stage (about 3 minutes): a smoke run, not a driver. ``--pretrained`` skips
+``--quick`` shrinks every stage (1.5 minutes measured): a smoke run, not a driver. ``--pretrained`` skips
 recording and training and evaluates the checkpoint shipped in the package (registry name
 ``meanfuser``). A short training run drives far worse than the shipped checkpoint; the recipe that
 trains that one is ``recipes/train_meanfuser.sh``.
@@ -99,6 +99,10 @@ def main(argv: list[str] | None = None) -> None:
     from meanfuser_policy.eval import run
 
     eval_out = args.out / "eval"
+    if eval_out.exists():  # the evaluation resumes by seed: a new checkpoint must not inherit old rows
+        import shutil
+
+        shutil.rmtree(eval_out)
     eval_args = ["--policy", policy, "--episodes", str(size["eval_episodes"]), "--workers", str(args.workers), "--out", str(eval_out)]
     if args.quick:
         eval_args += ["--scenarios", "highway", "--duration", "6"]
