@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -58,8 +59,6 @@ def picture_dataset(root: Path, out: Path) -> Path:
 def train(dataset: Path, out: Path, steps: int, batch: int) -> Path:
     """Run ``lerobot-train`` (the real CLI) and return the last checkpoint."""
     if out.exists():
-        import shutil
-
         shutil.rmtree(out)  # a fresh run: lerobot-train refuses an existing output directory
     cmd = [
         sys.executable, "-m", "lerobot.scripts.lerobot_train", "--policy.type=meanfuser", f"--dataset.repo_id=local/{dataset.name}",
@@ -100,8 +99,6 @@ def main(argv: list[str] | None = None) -> None:
 
     eval_out = args.out / "eval"
     if eval_out.exists():  # the evaluation resumes by seed: a new checkpoint must not inherit old rows
-        import shutil
-
         shutil.rmtree(eval_out)
     eval_args = ["--policy", policy, "--episodes", str(size["eval_episodes"]), "--workers", str(args.workers), "--out", str(eval_out)]
     if args.quick:

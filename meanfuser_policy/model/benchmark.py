@@ -56,6 +56,7 @@ def make(checkpoint: Path | None, **overrides) -> MeanFuserPolicy:
         policy = MeanFuserPolicy.from_pretrained(str(checkpoint))
         for k, v in overrides.items():
             setattr(policy.config, k, v)
+        policy.model.meanflow.config = policy.config.meanflow_config()  # the objective reads its own copy
         return policy
     policy = MeanFuserPolicy(MeanFuserConfig(device="cpu", **{**CPU_RECIPE, **overrides}))
     policy.model.fit_prior(synthetic_plans())
@@ -93,7 +94,6 @@ def training_rows(checkpoint: Path | None, repeats: int) -> list[dict]:
                             ("flow matching (r = t)", {"prob_r_eq_t": 1.0})):
         torch.manual_seed(0)
         policy = make(checkpoint, **overrides)
-        policy.model.meanflow.config = policy.config.meanflow_config()
         policy.train()
         opt = torch.optim.AdamW(policy.parameters(), lr=1e-4)
 
