@@ -12,21 +12,24 @@ from meanfuser_policy.policy.tensordict_module import MeanFuserActor
 from test_meanfuser_policy import make_policy
 
 
-@pytest.fixture(scope="module")
-def checkpoint(tmp_path_factory):
+def save_run(policy, run):
+    """Save ``policy`` with its processors as a LeRobot run's last checkpoint under ``run``; returns ``run``."""
     from lerobot.policies.factory import make_pre_post_processors
 
-    policy = make_policy()
     stats = {
         "observation.images.bev": {"mean": torch.full((3, 1, 1), 0.5), "std": torch.full((3, 1, 1), 0.25)},
         "observation.state": {"mean": torch.zeros(7), "std": torch.ones(7)},
     }
     pre, post = make_pre_post_processors(policy.config, dataset_stats=stats)
-    run = tmp_path_factory.mktemp("run")
     path = run / "checkpoints" / "last" / "pretrained_model"
     for part in (policy, pre, post):
         part.save_pretrained(path)
     return run
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    return save_run(make_policy(), tmp_path_factory.mktemp("run"))
 
 
 def observation(batch=()):

@@ -6,7 +6,8 @@ A TransFuser-style perception stem, cut to what a 128 x 64 BEV image on 2 CPU co
 1. an image backbone over the normalised BEV image: ``"small_cnn"`` (default, four conv blocks, stride 8)
    or torchvision ``"resnet18"`` / ``"resnet34"`` (randomly initialised: no weights can be downloaded),
    followed by a 1x1 projection to ``d_model``; every feature-map cell is a BEV token, plus a learned
-   position;
+   position. With BEV history the frames arrive stacked as channels (``3 x frames``): the first
+   convolution sees where every car was and is, i.e. its speed relative to the ego;
 2. the ego status (speed, acceleration, yaw rate, command one-hot; normalised by the LeRobot
    preprocessor) through a linear layer: one status token;
 3. ``1 + num_context_tokens`` learned queries through a small decoder over ``[BEV tokens; status token]``:
@@ -34,22 +35,24 @@ def _conv_block(c_in: int, c_out: int, stride: int) -> nn.Module:
     return nn.Sequential(nn.Conv2d(c_in, c_out, 3, stride, 1), nn.GroupNorm(8, c_out), nn.ReLU())
 
 
-def make_backbone(name: str, channels: int) -> tuple[nn.Module, int]:
-    """The backbone and its output channels; see the module docstring."""
+def make_backbone(name: str, channels: int, in_channels: int = 3) -> tuple[nn.Module, int]:
+    """The backbone over ``in_channels`` input channels and its output channels; see the module docstring."""
     if name == "small_cnn":
         net = nn.Sequential(
-            _conv_block(3, 32, 2), _conv_block(32, 64, 2), _conv_block(64, channels, 2), _conv_block(channels, channels, 1)
+            _conv_block(in_channels, 32, 2), _conv_block(32, 64, 2), _conv_block(64, channels, 2), _conv_block(channels, channels, 1)
         )
         return net, channels
     if name in ("resnet18", "resnet34"):
         resnet = getattr(torchvision.models, name)(weights=None)
+        if in_channels != 3:
+            resnet.conv1 = nn.Conv2d(in_channels, 64, kernel_size=7, stride=2, padding=3, bias=False)
         # Up to layer3 (stride 16): a 128 x 64 image keeps an 8 x 4 grid of tokens.
         return nn.Sequential(resnet.conv1, resnet.bn1, resnet.relu, resnet.maxpool, resnet.layer1, resnet.layer2, resnet.layer3), 256
     raise ValueError(f"backbone: expected one of {BACKBONES}, got {name!r}")
 
 
 class SceneEncoder(nn.Module):
-    """``forward(image (B, 3, H, W), state (B, S)) -> dict`` with ``bev_tokens (B, N, D)``,
+    """``forward(image (B, C, H, W), state (B, S)) -> dict`` (``C`` = 3 x BEV frames) with ``bev_tokens (B, N, D)``,
     ``ego_token (B, D)``, ``context (B, C, D)`` and ``feature_map (B, D, h, w)``."""
 
     def __init__(
@@ -57,7 +60,7 @@ class SceneEncoder(nn.Module):
         num_heads: int = 8, ffn_dim: int = 512, num_context_tokens: int = 30, num_layers: int = 3,
     ) -> None:
         super().__init__()
-        self.backbone, channels = make_backbone(backbone, d_model)
+        self.backbone, channels = make_backbone(backbone, d_model, in_channels=image_shape[0])
         self.project = nn.Conv2d(channels, d_model, 1)
         with torch.no_grad():
             h, w = self.backbone(torch.zeros(1, *image_shape)).shape[-2:]

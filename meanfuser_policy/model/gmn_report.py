@@ -41,21 +41,30 @@ def component_styles(proposals: np.ndarray, centres: np.ndarray) -> list[dict]:
     ]
 
 
-def load_frames(root: Path, count: int) -> list[dict]:
-    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+def load_frames(root: Path, count: int, delta_indices: list[int] | None = None) -> list[dict]:
+    """``count`` frames spread over the dataset; with ``delta_indices`` (the policy's
+    ``observation_delta_indices``) each image is its BEV history ``(n, 3, H, W)``."""
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset, LeRobotDatasetMetadata
 
-    ds = LeRobotDataset(f"local/{root.name}", root=root)
+    deltas = None
+    if delta_indices is not None:
+        fps = LeRobotDatasetMetadata(f"local/{root.name}", root=root).fps
+        deltas = {OBS_BEV: [i / fps for i in delta_indices]}
+    ds = LeRobotDataset(f"local/{root.name}", root=root, delta_timestamps=deltas)
     picks = np.linspace(0, len(ds) - 1, min(count, len(ds))).astype(int)
     return [ds[int(i)] for i in picks]
 
 
 def plan_frames(actor: MeanFuserActor, frames: list[dict]) -> np.ndarray:
-    from tensordict import TensorDict
+    """Proposals ``(F, K, 8, 3)`` of the actor's policy for dataset frames (their own history, if any)."""
+    batch = {OBS_BEV: torch.stack([f[OBS_BEV] for f in frames]), OBS_STATE: torch.stack([f[OBS_STATE] for f in frames])}
+    return actor.policy.plan(actor.preprocessor(batch))["proposals"].numpy()
 
-    images = torch.stack([(f[OBS_BEV].permute(1, 2, 0) * 255).round().to(torch.uint8) for f in frames])
-    states = torch.stack([f[OBS_STATE] for f in frames])
-    td = actor(TensorDict({OBS_BEV: images, OBS_STATE: states}, batch_size=[len(frames)]))
-    return td["planner", "proposals"].numpy()
+
+def current_image(frame: dict) -> np.ndarray:
+    """The frame's current BEV image ``(H, W, 3)`` (the last of its history)."""
+    image = frame[OBS_BEV]
+    return (image[-1] if image.ndim == 4 else image).permute(1, 2, 0).numpy()
 
 
 def save_component_plot(styles: list[dict], centres: np.ndarray, path: Path) -> None:
@@ -92,7 +101,7 @@ def save_proposal_scenes(frames: list[dict], proposals: np.ndarray, styles: list
     picks = np.linspace(0, len(frames) - 1, min(count, len(frames))).astype(int)
     fig, axes = plt.subplots(1, len(picks), figsize=(1.9 * len(picks), 3.8), squeeze=False)
     for ax, i in zip(axes[0], picks):
-        ax.imshow(frames[i][OBS_BEV].permute(1, 2, 0).numpy())
+        ax.imshow(current_image(frames[i]))
         for rank, k in enumerate(order):
             px = spec.ego_to_pixels(np.concatenate([np.zeros((1, 2)), proposals[i, k, :, :2]]))
             ax.plot(px[:, 0], px[:, 1], "-", color=colors[rank], lw=1.2)
@@ -116,7 +125,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     args = p.parse_args(argv)
     torch.manual_seed(0)
     actor = MeanFuserActor.from_pretrained(args.checkpoint)
-    frames = load_frames(args.dataset, args.frames)
+    frames = load_frames(args.dataset, args.frames, actor.policy.config.observation_delta_indices)
     proposals = plan_frames(actor, frames)
     centres = actor.policy.model.prior.centres.numpy() if hasattr(actor.policy.model.prior, "centres") else proposals.mean(0)
     styles = component_styles(proposals, centres)

@@ -69,6 +69,10 @@ class MeanFuserConfig(PreTrainedConfig):
     encoder_layers: int = 3
     num_context_tokens: int = 30
     """Context tokens from the learned queries (public code: 31 queries, 30 context tokens)."""
+    bev_history_frames: int = 1
+    """BEV frames the encoder sees, 0.5 s apart, the current one last (here; the paper: the current camera
+    frame only). One frame shows where the other cars are but not how fast they go; 2 frames show their
+    speed relative to the ego. LeRobot loads the history through ``observation_delta_indices``."""
 
     # Prior (GMN).
     prior: str = "gmn"
@@ -135,7 +139,8 @@ class MeanFuserConfig(PreTrainedConfig):
                               ("meanflow_loss", LOSS_TYPES)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name}: expected one of {allowed}, got {getattr(self, name)!r}")
-        for name in ("d_model", "num_heads", "num_proposals", "num_inference_steps", "encoder_layers", "arm_layers", "num_context_tokens"):
+        for name in ("d_model", "num_heads", "num_proposals", "num_inference_steps", "encoder_layers", "arm_layers", "num_context_tokens",
+                     "bev_history_frames"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
         if self.d_model % self.num_heads:
@@ -175,8 +180,12 @@ class MeanFuserConfig(PreTrainedConfig):
         )
 
     @property
-    def observation_delta_indices(self) -> None:
-        return None
+    def observation_delta_indices(self) -> list[int] | None:
+        """``[-(n - 1), ..., 0]`` dataset steps for ``n = bev_history_frames`` > 1 (LeRobot repeats an
+        episode's first frame before its start, as the policies do at an episode's first step)."""
+        if self.bev_history_frames == 1:
+            return None
+        return list(range(1 - self.bev_history_frames, 1))
 
     @property
     def action_delta_indices(self) -> None:

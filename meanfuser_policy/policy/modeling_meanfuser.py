@@ -2,7 +2,11 @@
 
 Batches arrive preprocessed by :mod:`meanfuser_policy.policy.processor_meanfuser`: ``observation.images.bev``
 ``(B, 3, H, W)`` and ``observation.state`` ``(B, 7)`` normalised, ``action`` ``(B, 24)`` raw, and in
-training ``observation.bev_semantic`` ``(B, H, W)`` class indices.
+training ``observation.bev_semantic`` ``(B, H, W)`` class indices. With ``bev_history_frames = n > 1``
+LeRobot's loader adds a time axis to every observation feature (``(B, n, 3, H, W)``, oldest first); the
+frames reach the encoder stacked as channels, the ego status and the label are the current ones. Online
+(``select_action``, as ``lerobot-eval`` calls it) the policy keeps the last ``n`` frames itself and
+``reset`` forgets them; an episode's first frame stands in for the frames before it, as in training.
 
 The codec statistics and the GMN are fitted on the training dataset's plans when the policy is built
 for training (``lerobot-train`` passes ``dataset_meta``): the ``action`` column is read from the
@@ -13,6 +17,7 @@ dataset's parquet files. They are buffers, so ``save_pretrained`` stores them an
 from __future__ import annotations
 
 import logging
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +59,9 @@ class MeanFuserPolicy(PreTrainedPolicy):
     def __init__(self, config: MeanFuserConfig, dataset_stats=None, dataset_meta=None, **kwargs) -> None:
         super().__init__(config)
         config.validate_features()
-        image_shape = tuple(config.input_features[OBS_BEV].shape)
+        self.reset()
+        channels, height, width = config.input_features[OBS_BEV].shape
+        image_shape = (channels * config.bev_history_frames, height, width)
         state_dim = config.input_features[OBS_STATE].shape[0]
         self.model = MeanFuserModel(config, image_shape, state_dim)
         if dataset_meta is not None and getattr(dataset_meta, "root", None) is not None:
@@ -66,13 +73,30 @@ class MeanFuserPolicy(PreTrainedPolicy):
         return self.parameters()
 
     def reset(self) -> None:
-        """Stateless: every call plans from the current observation."""
+        """Forget the BEV history of the previous episode (``select_action`` keeps it)."""
+        self._frames: deque[Tensor] = deque(maxlen=self.config.bev_history_frames)
+
+    def _inputs(self, batch: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
+        """The encoder's inputs: BEV frames as channels ``(B, 3 n, H, W)`` and the current ego status."""
+        n = self.config.bev_history_frames
+        image, state = batch[OBS_BEV], batch[OBS_STATE]
+        if n == 1:
+            if image.ndim != 4:
+                raise ValueError(f"batch[{OBS_BEV!r}]: expected (B, 3, H, W), got {tuple(image.shape)}")
+            return image, state
+        if image.ndim != 5 or image.shape[1] != n:
+            raise ValueError(
+                f"batch[{OBS_BEV!r}]: bev_history_frames = {n} expects (B, {n}, 3, H, W), got {tuple(image.shape)}"
+            )
+        return rearrange(image, "b t c h w -> b (t c) h w"), state[:, -1] if state.ndim == 3 else state
 
     def _semantic(self, batch: dict[str, Tensor]) -> Tensor | None:
+        """The current semantic label ``(B, H, W)``, whatever time or channel axes the loader added."""
         label = batch.get(self.config.semantic_key)
         if label is None:
             return None
-        label = label.squeeze(1) if label.ndim == 4 else label
+        while label.ndim > 3:
+            label = label[:, -1]
         return label.long()
 
     def forward(self, batch: dict[str, Tensor]) -> tuple[Tensor, dict]:
@@ -80,13 +104,14 @@ class MeanFuserPolicy(PreTrainedPolicy):
             if key not in batch:
                 raise KeyError(f"MeanFuser batch: missing {key!r}; got {sorted(batch)}")
         plans = rearrange(batch["action"], "b (s c) -> b s c", c=POSE_DIM)
-        loss, parts = self.model.compute_loss(batch[OBS_BEV], batch[OBS_STATE], plans, self._semantic(batch))
+        loss, parts = self.model.compute_loss(*self._inputs(batch), plans, self._semantic(batch))
         return loss, parts
 
     @torch.no_grad()
     def plan(self, batch: dict[str, Tensor]) -> dict[str, Tensor]:
-        """``action (B, 8, 3)``, ``proposals (B, K, 8, 3)``, ``weights (B, K)`` for a preprocessed batch."""
-        return self.model.plan(batch[OBS_BEV], batch[OBS_STATE])
+        """``action (B, 8, 3)``, ``proposals (B, K, 8, 3)``, ``weights (B, K)`` for a preprocessed batch
+        (with history: the frames ``(B, n, 3, H, W)``)."""
+        return self.model.plan(*self._inputs(batch))
 
     @torch.no_grad()
     def predict_action_chunk(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
@@ -95,5 +120,10 @@ class MeanFuserPolicy(PreTrainedPolicy):
 
     @torch.no_grad()
     def select_action(self, batch: dict[str, Tensor], **kwargs) -> Tensor:
-        """The flattened plan ``(B, 24)``."""
+        """The flattened plan ``(B, 24)`` for the current frame ``(B, 3, H, W)``, with the kept history."""
+        n = self.config.bev_history_frames
+        if n > 1:
+            image = batch[OBS_BEV]
+            self._frames.extend([image] * (n if not self._frames else 1))
+            batch = {**batch, OBS_BEV: torch.stack(list(self._frames), dim=1)}
         return self.predict_action_chunk(batch)[:, 0]

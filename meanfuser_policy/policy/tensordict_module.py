@@ -9,7 +9,10 @@ preprocessor (the normalisation it was trained with), plans, and writes:
   in its last layer; classifier: softmax scores; averaging: 1 / K).
 
 Inputs: ``observation.images.bev`` ``(*B, H, W, 3)`` uint8 and ``observation.state`` ``(*B, 7)`` float,
-as the env (:mod:`meanfuser_policy.envs.plan_tracking_env`) emits them; ``*B`` may be empty.
+as the env (:mod:`meanfuser_policy.envs.plan_tracking_env`) emits them; ``*B`` may be empty. A checkpoint
+trained with BEV history (``bev_history_frames > 1``) also reads ``is_init`` (torchrl's ``InitTracker``,
+as the evaluation env has it) and keeps the last frames of every env in the batch itself: where
+``is_init`` is set, an episode starts and its first frame stands in for the earlier ones, as in training.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from meanfuser_policy.eval.policies import ACTION, PROPOSALS
 from meanfuser_policy.policy.modeling_meanfuser import MeanFuserPolicy
 
 WEIGHTS = ("planner", "weights")
+IS_INIT = "is_init"
 
 
 def check_observation(key: str, value: torch.Tensor) -> None:
@@ -39,13 +43,38 @@ def check_observation(key: str, value: torch.Tensor) -> None:
 class MeanFuserActor(TensorDictModuleBase):
     """``td -> td`` with the keys of the module docstring; build it with :meth:`from_pretrained`."""
 
-    in_keys = [OBS_BEV, OBS_STATE]
     out_keys = [ACTION, PROPOSALS, WEIGHTS]
 
     def __init__(self, policy: MeanFuserPolicy, preprocessor) -> None:
         super().__init__()
         self.policy = policy.eval()
         self.preprocessor = preprocessor
+        self.history_frames = policy.config.bev_history_frames
+        self.in_keys = [OBS_BEV, OBS_STATE] + ([IS_INIT] if self.history_frames > 1 else [])
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every env's BEV history."""
+        self._history: torch.Tensor | None = None  # (B, n - 1, 3, H, W), oldest first
+
+    def _with_history(self, image: torch.Tensor, td: TensorDictBase) -> torch.Tensor:
+        """``(B, 3, H, W)`` current frames -> ``(B, n, 3, H, W)`` with each env's earlier frames."""
+        n = self.history_frames
+        if n == 1:
+            return image
+        if IS_INIT not in td.keys():
+            raise KeyError(
+                f"MeanFuserActor: this checkpoint sees {n} BEV frames and needs {IS_INIT!r} to know where "
+                "episodes start; add torchrl.envs.InitTracker() to the env"
+            )
+        start = td.get(IS_INIT).reshape(-1).to(image.device, torch.bool)
+        if self._history is None or self._history.shape[0] != image.shape[0] or self._history.shape[2:] != image.shape[1:]:
+            start = torch.ones_like(start)
+            self._history = image[:, None].repeat(1, n - 1, 1, 1, 1)
+        history = torch.where(start[:, None, None, None, None], image[:, None], self._history)
+        frames = torch.cat([history, image[:, None]], dim=1)
+        self._history = frames[:, 1:]
+        return frames
 
     @classmethod
     def from_pretrained(cls, path: str | Path, device: str = "cpu") -> MeanFuserActor:
@@ -64,6 +93,7 @@ class MeanFuserActor(TensorDictModuleBase):
             raise ValueError(f"observation {OBS_BEV!r}: expected (..., H, W, 3), got {tuple(image.shape)}")
         batch_shape = state.shape[:-1]
         image = rearrange(image.reshape(-1, *image.shape[-3:]), "b h w c -> b c h w").float() / 255.0
+        image = self._with_history(image, td)
         batch = self.preprocessor({OBS_BEV: image, OBS_STATE: state.reshape(-1, state.shape[-1]).float()})
         out = self.policy.plan(batch)
         td.set(ACTION, out["action"].reshape(*batch_shape, *out["action"].shape[1:]).to(state.device))
