@@ -12,7 +12,8 @@ Two kinds of entries:
   checkpoint shipped in the package (:data:`DEFAULT_CHECKPOINT`).
 
 :func:`make_policy` takes a registered name or directly a location; the checkpoint's ``config.json``
-``type`` picks the TensorDict face (``meanfuser`` -> :class:`~meanfuser_policy.policy.tensordict_module.MeanFuserActor`).
+``type`` picks the TensorDict face (this package's planners, ``meanfuser`` and its baselines ->
+:class:`~meanfuser_policy.policy.tensordict_module.PlannerActor`).
 """
 
 from __future__ import annotations
@@ -92,11 +93,18 @@ def load_checkpoint(location: str | Path, **kwargs) -> TensorDictModuleBase:
     """The TensorDict module of a checkpoint, chosen by the ``type`` in its ``config.json``."""
     path = resolve_checkpoint(location)
     policy_type = json.loads((path / "config.json").read_text()).get("type")
-    if policy_type == "meanfuser":
-        from meanfuser_policy.policy.tensordict_module import MeanFuserActor
+    from lerobot.configs import PreTrainedConfig
 
-        return MeanFuserActor.from_pretrained(path, **kwargs)
-    raise ValueError(f"checkpoint {location}: policy type {policy_type!r} has no TensorDict face here (known: 'meanfuser')")
+    import lerobot_policy_meanfuser  # noqa: F401  (registers this package's policy types)
+    from meanfuser_policy.policy.configuration_bev_planner import BevPlannerConfig
+
+    known = PreTrainedConfig.get_known_choices()
+    if policy_type in known and issubclass(known[policy_type], BevPlannerConfig):
+        from meanfuser_policy.policy.tensordict_module import PlannerActor
+
+        return PlannerActor.from_pretrained(path, **kwargs)
+    ours = sorted(name for name, cls in known.items() if issubclass(cls, BevPlannerConfig))
+    raise ValueError(f"checkpoint {location}: policy type {policy_type!r} has no TensorDict face here (known: {ours})")
 
 
 def make_policy(name: str, **kwargs) -> TensorDictModuleBase:

@@ -16,6 +16,7 @@ PROFILE=${PROFILE:-cpu}
 DATA=${DATA:-data/demos_train}
 OUT=${OUT:-outputs/train/meanfuser}
 SEED=${SEED:-1000}
+HISTORY=${HISTORY:-1}  # BEV frames per input (bev_history_frames); 1 = the paper's single frame
 case "$PROFILE" in
   cpu) STEPS=${STEPS:-5000}; BATCH=${BATCH:-32}; DEVICE=cpu
        SIZE=(--policy.encoder_ffn_dim=256 --policy.head_ffn_dim=512 --policy.arm_ffn_dim=256 --policy.arm_hidden_dim=256 --policy.optimizer_lr=5e-4) ;;
@@ -33,6 +34,6 @@ else
   .venv/bin/lerobot-train --policy.type=meanfuser --dataset.repo_id=local/demos_train --dataset.root="$DATA" \
     --policy.push_to_hub=false --policy.device="$DEVICE" --steps="$STEPS" --batch_size="$BATCH" --seed="$SEED" \
     --policy.scheduler_decay_steps="$STEPS" --save_freq="$SAVE_FREQ" --log_freq=50 --num_workers=1 \
-    --wandb.enable=false --output_dir="$OUT" --job_name=meanfuser "${SIZE[@]}"
+    --wandb.enable=false --output_dir="$OUT" --job_name=meanfuser --policy.bev_history_frames="$HISTORY" "${SIZE[@]}"
 fi
 .venv/bin/python -m meanfuser_policy.eval.select_checkpoint --run "$OUT" --episodes "${VAL_EPISODES:-10}" --last "${SELECT_LAST:-2}"

@@ -3,7 +3,8 @@
 import pytest
 import torch
 
-from meanfuser_policy.policy.configuration_meanfuser import MeanFuserConfig, default_input_features, default_output_features
+from meanfuser_policy.policy.configuration_bev_planner import default_input_features, default_output_features
+from meanfuser_policy.policy.configuration_meanfuser import MeanFuserConfig
 from meanfuser_policy.policy.modeling_meanfuser import MeanFuserPolicy
 
 B = 4

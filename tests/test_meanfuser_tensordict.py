@@ -7,7 +7,7 @@ from torchrl.collectors import Collector
 
 from meanfuser_policy import registry
 from meanfuser_policy.eval.torchrl_env import make_env
-from meanfuser_policy.policy.tensordict_module import MeanFuserActor
+from meanfuser_policy.policy.tensordict_module import PlannerActor
 
 from test_meanfuser_policy import make_policy
 
@@ -42,7 +42,7 @@ def observation(batch=()):
 
 def test_actor_writes_plan_proposals_and_weights(checkpoint):
     actor = registry.make_policy(str(checkpoint))  # a run directory resolves to checkpoints/last
-    assert isinstance(actor, MeanFuserActor)
+    assert isinstance(actor, PlannerActor)
     out = actor(observation())
     assert out["action"].shape == (8, 3) and out["planner", "proposals"].shape == (4, 8, 3) and out["planner", "weights"].shape == (4,)
     out = actor(observation((3,)))
@@ -60,7 +60,7 @@ def test_actor_names_a_nan_observation(checkpoint):
 def test_named_checkpoints_and_missing_locations(checkpoint):
     registry.register_checkpoint("test-meanfuser", checkpoint, overwrite=True)
     assert "test-meanfuser" in registry.list_policies() and "meanfuser" in registry.list_policies()
-    assert isinstance(registry.make_policy("test-meanfuser"), MeanFuserActor)
+    assert isinstance(registry.make_policy("test-meanfuser"), PlannerActor)
     with pytest.raises(FileNotFoundError, match="no config.json"):
         registry.resolve_checkpoint(checkpoint / "checkpoints")
     with pytest.raises(FileNotFoundError, match="local cache"):

@@ -94,3 +94,7 @@ class MapHead(nn.Module):
 
     def forward(self, feature_map: Tensor, size: tuple[int, int]) -> Tensor:
         return F.interpolate(self.net(feature_map), size=size, mode="bilinear", align_corners=False)
+
+    def loss(self, feature_map: Tensor, semantic: Tensor) -> Tensor:
+        """Cross-entropy against the class indices ``semantic (B, H, W)``."""
+        return F.cross_entropy(self(feature_map, tuple(semantic.shape[-2:])), semantic.long())

@@ -24,7 +24,7 @@ import torch  # noqa: E402
 
 from meanfuser_policy.envs.bev import BevSpec  # noqa: E402
 from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, OBS_STATE  # noqa: E402
-from meanfuser_policy.policy.tensordict_module import MeanFuserActor  # noqa: E402
+from meanfuser_policy.policy.tensordict_module import PlannerActor  # noqa: E402
 
 HORIZON_S = 4.0
 
@@ -55,7 +55,7 @@ def load_frames(root: Path, count: int, delta_indices: list[int] | None = None) 
     return [ds[int(i)] for i in picks]
 
 
-def plan_frames(actor: MeanFuserActor, frames: list[dict]) -> np.ndarray:
+def plan_frames(actor: PlannerActor, frames: list[dict]) -> np.ndarray:
     """Proposals ``(F, K, 8, 3)`` of the actor's policy for dataset frames (their own history, if any)."""
     batch = {OBS_BEV: torch.stack([f[OBS_BEV] for f in frames]), OBS_STATE: torch.stack([f[OBS_STATE] for f in frames])}
     return actor.policy.plan(actor.preprocessor(batch))["proposals"].numpy()
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     p.add_argument("--out", type=Path, default=Path("reports/meanfuser"))
     args = p.parse_args(argv)
     torch.manual_seed(0)
-    actor = MeanFuserActor.from_pretrained(args.checkpoint)
+    actor = PlannerActor.from_pretrained(args.checkpoint)
     frames = load_frames(args.dataset, args.frames, actor.policy.config.observation_delta_indices)
     proposals = plan_frames(actor, frames)
     centres = actor.policy.model.prior.centres.numpy() if hasattr(actor.policy.model.prior, "centres") else proposals.mean(0)

@@ -15,7 +15,6 @@ selector is trained on detached one-step proposals sampled during training.
 from __future__ import annotations
 
 import torch
-import torch.nn.functional as F
 from torch import Tensor, nn
 
 from meanfuser_policy.model.codec import PLAN_STEPS, TrajectoryCodec, check_plans
@@ -103,8 +102,7 @@ class MeanFuserModel(nn.Module):
         total = c.meanflow_loss_weight * loss_mf + c.selector_loss_weight * loss_sel
         parts = {"loss_meanflow": loss_mf.item(), "loss_selector": loss_sel.item()}
         if semantic is not None and c.map_loss_weight > 0:
-            logits = self.map_head(enc["feature_map"], tuple(semantic.shape[-2:]))
-            loss_map = F.cross_entropy(logits, semantic.long())
+            loss_map = self.map_head.loss(enc["feature_map"], semantic)
             total = total + c.map_loss_weight * loss_map
             parts["loss_map"] = loss_map.item()
         return total, parts

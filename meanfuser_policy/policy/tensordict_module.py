@@ -1,11 +1,12 @@
-"""The TensorDict face of a trained LeRobot planner: a module a TorchRL collector can run.
+"""The TensorDict face of a trained planner of this package: a module a TorchRL collector can run.
 
-``MeanFuserActor`` reads the plan-tracking env's observations, applies the checkpoint's own LeRobot
+``PlannerActor`` reads the plan-tracking env's observations, applies the checkpoint's own LeRobot
 preprocessor (the normalisation it was trained with), plans, and writes:
 
 - ``action``: ``(*B, 8, 3)`` the final ego-frame plan;
-- ``("planner", "proposals")``: ``(*B, K, 8, 3)`` the K proposals (one per GMN component);
-- ``("planner", "weights")``: ``(*B, K)`` the selector's per-proposal weights (ARM: attention received
+- generative planners (``policy.writes_proposals``: MeanFuser, ...) also write
+  ``("planner", "proposals")``: ``(*B, K, 8, 3)`` the K proposals (MeanFuser: one per GMN component) and
+  ``("planner", "weights")``: ``(*B, K)`` the selector's per-proposal weights (ARM: attention received
   in its last layer; classifier: softmax scores; averaging: 1 / K).
 
 Inputs: ``observation.images.bev`` ``(*B, H, W, 3)`` uint8 and ``observation.state`` ``(*B, 7)`` float,
@@ -27,7 +28,7 @@ from tensordict.nn import TensorDictModuleBase
 
 from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, OBS_STATE
 from meanfuser_policy.eval.policies import ACTION, PROPOSALS
-from meanfuser_policy.policy.modeling_meanfuser import MeanFuserPolicy
+from meanfuser_policy.policy.modeling_bev_planner import BevPlannerPolicy
 
 WEIGHTS = ("planner", "weights")
 IS_INIT = "is_init"
@@ -40,17 +41,16 @@ def check_observation(key: str, value: torch.Tensor) -> None:
         raise ValueError(f"observation {key!r}: expected finite values, got {value[tuple(bad)].item()} at index {tuple(bad)}")
 
 
-class MeanFuserActor(TensorDictModuleBase):
+class PlannerActor(TensorDictModuleBase):
     """``td -> td`` with the keys of the module docstring; build it with :meth:`from_pretrained`."""
 
-    out_keys = [ACTION, PROPOSALS, WEIGHTS]
-
-    def __init__(self, policy: MeanFuserPolicy, preprocessor) -> None:
+    def __init__(self, policy: BevPlannerPolicy, preprocessor) -> None:
         super().__init__()
         self.policy = policy.eval()
         self.preprocessor = preprocessor
         self.history_frames = policy.config.bev_history_frames
         self.in_keys = [OBS_BEV, OBS_STATE] + ([IS_INIT] if self.history_frames > 1 else [])
+        self.out_keys = [ACTION] + ([PROPOSALS, WEIGHTS] if policy.writes_proposals else [])
         self.reset()
 
     def reset(self) -> None:
@@ -64,7 +64,7 @@ class MeanFuserActor(TensorDictModuleBase):
             return image
         if IS_INIT not in td.keys():
             raise KeyError(
-                f"MeanFuserActor: this checkpoint sees {n} BEV frames and needs {IS_INIT!r} to know where "
+                f"PlannerActor: this checkpoint sees {n} BEV frames and needs {IS_INIT!r} to know where "
                 "episodes start; add torchrl.envs.InitTracker() to the env"
             )
         start = td.get(IS_INIT).reshape(-1).to(image.device, torch.bool)
@@ -77,9 +77,14 @@ class MeanFuserActor(TensorDictModuleBase):
         return frames
 
     @classmethod
-    def from_pretrained(cls, path: str | Path, device: str = "cpu") -> MeanFuserActor:
-        """Load a ``save_pretrained`` directory (policy + ``policy_preprocessor.json``)."""
-        policy = MeanFuserPolicy.from_pretrained(str(path))
+    def from_pretrained(cls, path: str | Path, device: str = "cpu") -> PlannerActor:
+        """Load a ``save_pretrained`` directory (policy + ``policy_preprocessor.json``); the policy class
+        follows the ``type`` of its ``config.json``, as in LeRobot."""
+        from lerobot.configs import PreTrainedConfig
+        from lerobot.policies.factory import get_policy_class
+
+        config = PreTrainedConfig.from_pretrained(str(path))
+        policy = get_policy_class(config.type).from_pretrained(str(path), config=config)
         policy.config.device = device
         policy.to(device)
         preprocessor, _ = make_pre_post_processors(policy.config, pretrained_path=str(path), preprocessor_overrides={"device_processor": {"device": device}})
@@ -96,7 +101,8 @@ class MeanFuserActor(TensorDictModuleBase):
         image = self._with_history(image, td)
         batch = self.preprocessor({OBS_BEV: image, OBS_STATE: state.reshape(-1, state.shape[-1]).float()})
         out = self.policy.plan(batch)
-        td.set(ACTION, out["action"].reshape(*batch_shape, *out["action"].shape[1:]).to(state.device))
-        td.set(PROPOSALS, out["proposals"].reshape(*batch_shape, *out["proposals"].shape[1:]).to(state.device))
-        td.set(WEIGHTS, out["weights"].reshape(*batch_shape, *out["weights"].shape[1:]).to(state.device))
+        names = {ACTION: "action", PROPOSALS: "proposals", WEIGHTS: "weights"}
+        for key in self.out_keys:
+            value = out[names[key]]
+            td.set(key, value.reshape(*batch_shape, *value.shape[1:]).to(state.device))
         return td
