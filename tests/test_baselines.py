@@ -7,8 +7,12 @@ import pytest
 import torch
 
 from meanfuser_policy import registry
+from meanfuser_policy.envs.bev import BevSpec
+from meanfuser_policy.model.diffusiondrive import sample_bev
+from meanfuser_policy.policy.configuration_diffusiondrive import DiffusionDriveConfig
 from meanfuser_policy.policy.configuration_bev_planner import default_input_features, default_output_features
 from meanfuser_policy.policy.configuration_transfuser import TransFuserConfig
+from meanfuser_policy.policy.modeling_diffusiondrive import DiffusionDrivePolicy
 from meanfuser_policy.policy.modeling_transfuser import TransFuserPolicy
 
 from test_meanfuser_policy import B, batch, straight_plans
@@ -69,3 +73,70 @@ def test_transfuser_config_names_the_bad_field():
         TransFuserConfig(trajectory_loss_weight=0)
     with pytest.raises(ValueError, match="backbone: expected one of"):
         TransFuserConfig(backbone="vit")
+
+
+def diffusiondrive(**overrides) -> DiffusionDrivePolicy:
+    torch.manual_seed(0)
+    fields = {**SMALL, "decoder_ffn_dim": 64, "num_anchors": 6, "point_embed_dim": 8, **overrides}
+    config = DiffusionDriveConfig(input_features=default_input_features(), output_features=default_output_features(), device="cpu", **fields)
+    policy = DiffusionDrivePolicy(config)
+    policy.model.fit_anchors(straight_plans(64))
+    return policy
+
+
+def test_bev_sampling_reads_the_pixel_under_an_ego_point():
+    spec = BevSpec()
+    feature = torch.zeros(1, 1, spec.height_px, spec.width_px)
+    row, col = 40, 20
+    feature[0, 0, row, col] = 1.0
+    x = (spec.height_px - (row + 0.5)) / spec.pixels_per_meter - spec.back_m
+    y = (spec.width_px / 2 - (col + 0.5)) / spec.pixels_per_meter
+    points = torch.tensor([[[[x, y], [x + 5.0, y]]]])  # (1, 1, 2, 2): on the pixel, then 5 m ahead of it
+    out = sample_bev(feature, points, (spec.height_px, spec.width_px), spec.pixels_per_meter, spec.back_m)
+    assert out.shape == (1, 1, 2, 1)
+    assert out[0, 0, 0, 0] == pytest.approx(1.0, abs=1e-5) and out[0, 0, 1, 0] == pytest.approx(0.0, abs=1e-5)
+
+
+def test_diffusiondrive_outputs_the_best_scored_of_its_anchored_modes():
+    policy = diffusiondrive().eval()
+    assert policy.model.inference_timesteps() == [10, 0]  # the public code's two passes
+    out = policy.plan(batch())
+    assert out["action"].shape == (B, 8, 3) and out["proposals"].shape == (B, 6, 8, 3) and out["weights"].shape == (B, 6)
+    best = out["weights"].argmax(1)
+    assert torch.equal(out["action"], out["proposals"][torch.arange(B), best])
+    assert ((out["weights"] > 0) & (out["weights"] < 1)).all()
+    # the anchors are k-means centres of the training plans, inside the normalisation range
+    z = policy.model.normalize(policy.model.anchors)
+    assert z.abs().max() < 1 and policy.model.anchors[:, -1, 0].max() > 60
+
+
+def test_diffusiondrive_gradients_reach_every_parameter_and_the_loss_falls():
+    policy = diffusiondrive()
+    loss, parts = policy.forward(batch())
+    assert set(parts) == {"loss_score", "loss_trajectory", "loss_map"}
+    loss.backward()
+    assert [n for n, p in policy.named_parameters() if p.grad is None or not p.grad.abs().sum() > 0] == []
+    opt = torch.optim.Adam(policy.parameters(), lr=3e-3)
+    fixed = batch()
+    losses = []
+    for _ in range(40):  # noise levels and noise are drawn anew each step: compare five-step sums
+        loss, parts = policy.forward(fixed)
+        losses.append(loss.item() - parts["loss_map"])  # the random map label cannot be learnt
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert sum(losses[-5:]) < 0.85 * sum(losses[:5])
+
+
+def test_diffusiondrive_save_load_round_trip_and_unfitted_error(tmp_path):
+    policy = diffusiondrive().eval()
+    policy.save_pretrained(tmp_path)
+    loaded = DiffusionDrivePolicy.from_pretrained(tmp_path).eval()
+    assert torch.equal(loaded.model.anchors, policy.model.anchors) and bool(loaded.model.fitted)
+    runs = [p.model.plan(*p._inputs(batch()), generator=torch.Generator().manual_seed(1)) for p in (policy, loaded)]
+    assert torch.equal(runs[0]["proposals"], runs[1]["proposals"])
+    config = DiffusionDriveConfig(input_features=default_input_features(), output_features=default_output_features(), device="cpu", **SMALL)
+    with pytest.raises(RuntimeError, match="anchors are not fitted"):
+        DiffusionDrivePolicy(config).plan(batch())
+    with pytest.raises(ValueError, match="inference_noise_level: expected a noise level in"):
+        DiffusionDriveConfig(inference_noise_level=2000)
