@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Closed-loop test rows of MeanFuser (issue 4): the checkpoint chosen on the validation seeds by
 # recipes/train_meanfuser.sh (default outputs/train/meanfuser/best), 100 held-out test episodes per
-# scenario into reports/eval/meanfuser (resumable), the GMN component report, and the speed benchmark.
-# SHIP=1 first copies that checkpoint into the package as the registry's `meanfuser` default.
+# scenario into OUT (default reports/eval/meanfuser; resumable), the GMN component report and the speed
+# benchmark into REPORT (default reports/meanfuser). SHIP=1 first copies that checkpoint into the package
+# as the registry's `meanfuser` default.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -10,6 +11,8 @@ export HF_HUB_OFFLINE=1
 CKPT=${CKPT:-outputs/train/meanfuser/best}
 EPISODES=${EPISODES:-100}
 WORKERS=${WORKERS:-2}
+OUT=${OUT:-reports/eval/meanfuser}
+REPORT=${REPORT:-reports/meanfuser}
 SHIPPED=meanfuser_policy/checkpoints/meanfuser_default
 if [ "${SHIP:-0}" = 1 ]; then
   rm -rf "$SHIPPED" && mkdir -p "$SHIPPED"
@@ -17,6 +20,6 @@ if [ "${SHIP:-0}" = 1 ]; then
   CKPT=$SHIPPED
 fi
 .venv/bin/python -m meanfuser_policy.eval.run --policy "$CKPT" --scenarios highway merge --episodes "$EPISODES" \
-  --workers "$WORKERS" --out reports/eval/meanfuser
-.venv/bin/python -m meanfuser_policy.model.gmn_report --checkpoint "$CKPT" --dataset data/demos_val --out reports/meanfuser
-.venv/bin/python -m meanfuser_policy.model.benchmark --checkpoint "$CKPT" --out reports/meanfuser/speed.json
+  --workers "$WORKERS" --out "$OUT"
+.venv/bin/python -m meanfuser_policy.model.gmn_report --checkpoint "$CKPT" --dataset data/demos_val --out "$REPORT"
+.venv/bin/python -m meanfuser_policy.model.benchmark --checkpoint "$CKPT" --out "$REPORT/speed.json"

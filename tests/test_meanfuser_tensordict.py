@@ -101,3 +101,21 @@ def test_the_shipped_checkpoint_loads_by_name_and_plans():
     assert out["action"].shape == (2, 8, 3) and out["planner", "proposals"].shape == (2, k, 8, 3)
     assert bool(actor.policy.model.prior.fitted) and torch.isfinite(out["action"]).all()
     assert out["action"][..., -1, 0].min() > 0  # it drives forward
+
+
+def test_overrides_change_a_checkpoint_at_load_time(checkpoint):
+    from meanfuser_policy.eval.run import parse_overrides
+
+    assert parse_overrides(["num_inference_steps=5", "selector=average"]) == {"num_inference_steps": 5, "selector": "average"}
+    one, three = registry.make_policy(str(checkpoint)), registry.make_policy(str(checkpoint), overrides={"num_inference_steps": 3})
+    assert three.policy.config.num_inference_steps == 3 and one.policy.config.num_inference_steps == 1
+    td = observation()
+    plans = []
+    for actor in (one, three):
+        torch.manual_seed(0)
+        plans.append(actor(td.clone())["planner", "proposals"])
+    assert not torch.allclose(plans[0], plans[1])  # the same noise, sampled in 1 and in 3 steps
+    with pytest.raises(ValueError, match=r"\['nope'\] are not fields of MeanFuserConfig"):
+        registry.make_policy(str(checkpoint), overrides={"nope": 1})
+    with pytest.raises(ValueError, match="num_inference_steps: expected >= 1, got 0"):
+        registry.make_policy(str(checkpoint), overrides={"num_inference_steps": 0})

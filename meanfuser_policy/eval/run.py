@@ -125,9 +125,10 @@ def _read_rows(path: Path) -> list[dict]:
 
 def evaluate_scenario(
     policy_name: str, scenario: str, seeds: list[int], spare: list[int], out: Path, workers: int = 1,
-    env_config: dict | None = None,
+    env_config: dict | None = None, overrides: dict | None = None,
 ) -> list[dict]:
-    """Run the episodes of ``seeds`` not yet in ``<out>/<scenario>.jsonl``; returns every row of that file."""
+    """Run the episodes of ``seeds`` not yet in ``<out>/<scenario>.jsonl``; returns every row of that file.
+    ``overrides`` change a checkpoint's config fields at load time (e.g. ``num_inference_steps``)."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{scenario}.jsonl"
     rows = _read_rows(path)
@@ -137,7 +138,7 @@ def evaluate_scenario(
     workers = max(1, min(workers, len(todo)))
     env_config = dict(env_config or {})
     duration = env_config.get("duration") or SCENARIO_DURATIONS[scenario]
-    policy = CheckedPolicy(registry.make_policy(policy_name))
+    policy = CheckedPolicy(registry.make_policy(policy_name, **({"overrides": overrides} if overrides else {})))
     # The demonstrator's plan at every state is needed only to copy it or to measure proposal coverage.
     needs_demonstrator = DEMONSTRATOR_PLAN in policy.in_keys or PROPOSALS in policy.out_keys
     env = make_env(scenario, env_config, num_workers=workers, episode_seeds=_deal(todo, spare, workers), demonstrator=needs_demonstrator)
@@ -216,6 +217,20 @@ def _save_pictures(episode: _Episode, prefix: Path, policy_name: str) -> None:
     save_plan_gif(episode.frames, BEV_SPEC, Path(f"{prefix}_rollout.gif"))
 
 
+def parse_overrides(items: list[str]) -> dict:
+    """``["num_inference_steps=5", "selector=\"average\""]`` -> a dict; a bare word is taken as a string."""
+    overrides = {}
+    for item in items:
+        field_name, sep, value = item.partition("=")
+        if not sep or not field_name:
+            raise SystemExit(f"--override: expected FIELD=VALUE, got {item!r}")
+        try:
+            overrides[field_name] = json.loads(value)
+        except json.JSONDecodeError:
+            overrides[field_name] = value
+    return overrides
+
+
 def main(argv: list[str] | None = None) -> dict:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -227,7 +242,10 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--duration", type=float, default=None, help="episode time limit [s]; default per scenario")
     p.add_argument("--out", type=Path, default=None, help="default outputs/eval/<policy>")
+    p.add_argument("--override", action="append", default=[], metavar="FIELD=JSON",
+                   help="checkpoint config field to change at load time, e.g. num_inference_steps=5 (repeatable)")
     args = p.parse_args(argv)
+    overrides = parse_overrides(args.override)
     if args.episodes < 1:
         raise SystemExit(f"--episodes: expected >= 1, got {args.episodes}")
     if args.policy not in registry.list_policies() and not Path(args.policy).exists():
@@ -238,7 +256,7 @@ def main(argv: list[str] | None = None) -> dict:
     spare = split_seeds(args.split, args.first_episode + args.episodes, SPARE_SEEDS * args.workers)
     results = {}
     for scenario in args.scenarios:
-        rows = evaluate_scenario(args.policy, scenario, seeds, spare, out, args.workers, {"duration": args.duration})
+        rows = evaluate_scenario(args.policy, scenario, seeds, spare, out, args.workers, {"duration": args.duration}, overrides)
         results[scenario] = summarize([r for r in rows if r["seed"] in set(seeds)])
     write_summary(results, args.policy, out)
     print((out / "summary.md").read_text())

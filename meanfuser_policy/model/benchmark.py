@@ -63,9 +63,11 @@ def make(checkpoint: Path | None, **overrides) -> MeanFuserPolicy:
     return policy
 
 
-def batch(b: int) -> dict:
+def batch(b: int, frames: int = 1) -> dict:
+    """A random preprocessed batch; with BEV history the images are ``(b, frames, 3, H, W)``."""
+    image = torch.randn(b, 3, 128, 64) if frames == 1 else torch.randn(b, frames, 3, 128, 64)
     return {
-        "observation.images.bev": torch.randn(b, 3, 128, 64), "observation.state": torch.randn(b, 7),
+        "observation.images.bev": image, "observation.state": torch.randn(b, 7),
         "action": synthetic_plans(b).reshape(b, 24), "observation.bev_semantic": torch.randint(0, 5, (b, 128, 64)),
     }
 
@@ -75,26 +77,26 @@ def inference_rows(policy: MeanFuserPolicy, repeats: int) -> list[dict]:
     model = policy.model.eval()
     rows = []
     for b in (1, 64):
-        data = batch(b)
-        enc = model.encode_scene(data["observation.images.bev"], data["observation.state"])
+        image, state = policy._inputs(batch(b, policy.config.bev_history_frames))
+        enc = model.encode_scene(image, state)
         for steps in (1, 2, 5, 10):
             def head():
                 proposals = model.sample_proposals(enc["scene_tokens"], steps)
                 model.selector(proposals, enc["context"])
             rows.append({"group": f"planning head, batch {b}", "name": f"N = {steps}", "seconds": median_seconds(head, repeats)})
         rows.append({"group": f"end to end, batch {b}", "name": "N = 1", "seconds": median_seconds(
-            lambda: model.plan(data["observation.images.bev"], data["observation.state"]), repeats)})
+            lambda: model.plan(image, state), repeats)})
     return rows
 
 
 def training_rows(checkpoint: Path | None, repeats: int) -> list[dict]:
     rows = []
-    data = batch(32)
     for name, overrides in (("torch.func.jvp", {"jvp_mode": "func"}), ("torch.autograd.functional.jvp", {"jvp_mode": "autograd"}),
                             ("flow matching (r = t)", {"prob_r_eq_t": 1.0})):
         torch.manual_seed(0)
         policy = make(checkpoint, **overrides)
         policy.train()
+        data = batch(32, policy.config.bev_history_frames)
         opt = torch.optim.AdamW(policy.parameters(), lr=1e-4)
 
         def step():

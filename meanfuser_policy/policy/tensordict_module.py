@@ -18,6 +18,7 @@ as the evaluation env has it) and keeps the last frames of every env in the batc
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import torch
@@ -77,13 +78,19 @@ class PlannerActor(TensorDictModuleBase):
         return frames
 
     @classmethod
-    def from_pretrained(cls, path: str | Path, device: str = "cpu") -> PlannerActor:
+    def from_pretrained(cls, path: str | Path, device: str = "cpu", overrides: dict | None = None) -> PlannerActor:
         """Load a ``save_pretrained`` directory (policy + ``policy_preprocessor.json``); the policy class
-        follows the ``type`` of its ``config.json``, as in LeRobot."""
+        follows the ``type`` of its ``config.json``, as in LeRobot. ``overrides`` replace config fields
+        (validated again), e.g. ``{"num_inference_steps": 5}`` to sample in 5 steps."""
         from lerobot.configs import PreTrainedConfig
         from lerobot.policies.factory import get_policy_class
 
         config = PreTrainedConfig.from_pretrained(str(path))
+        if overrides:
+            unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(config)})
+            if unknown:
+                raise ValueError(f"overrides: {unknown} are not fields of {type(config).__name__}")
+            config = dataclasses.replace(config, **overrides)
         policy = get_policy_class(config.type).from_pretrained(str(path), config=config)
         policy.config.device = device
         policy.to(device)
