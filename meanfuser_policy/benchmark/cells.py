@@ -1,0 +1,79 @@
+"""The benchmark's cells: one trained (or re-evaluated) method each, on one shared budget.
+
+Fairness (issue 5): every learned method trains on the same dataset with the same budget (steps, batch,
+learning-rate schedule), the same scene encoder (widths, BEV history) and the same training seed unless
+the cell is a seed repeat; checkpoints are chosen on the validation seeds and evaluated on the same
+test seeds. A cell differs from MeanFuser only in the fields it names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+BUDGET = {"steps": 5000, "batch_size": 32}
+"""The 2-core CPU budget (recipes/train_meanfuser.sh): about 30-60 minutes per training run."""
+SHARED_POLICY = {
+    "encoder_ffn_dim": 256,
+    "optimizer_lr": 5e-4,
+    "bev_history_frames": 2,
+}
+"""Fields every learned method of this package trains with (the encoder and the optimiser)."""
+MEANFUSER_CPU = {"head_ffn_dim": 512, "arm_ffn_dim": 256, "arm_hidden_dim": 256}
+"""MeanFuser's CPU widths (recipes/train_meanfuser.sh)."""
+SEED = 1000
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One row of the benchmark.
+
+    Args:
+        name: the row's name and its directory under ``outputs/benchmark`` / ``reports/benchmark/eval``.
+        policy_type: the LeRobot policy type trained.
+        policy: ``--policy.<field>=<value>`` for ``lerobot-train`` (on top of :data:`SHARED_POLICY`).
+        seed: the training seed.
+        trained_by: an evaluation-only cell: the cell whose checkpoint it evaluates.
+        eval_overrides: config fields changed at evaluation (e.g. ``num_inference_steps``).
+        groups: the report tables the row appears in.
+    """
+
+    name: str
+    policy_type: str = "meanfuser"
+    policy: dict = field(default_factory=dict)
+    seed: int = SEED
+    trained_by: str | None = None
+    eval_overrides: dict = field(default_factory=dict)
+    groups: tuple[str, ...] = ()
+
+    @property
+    def run_name(self) -> str:
+        """The training run this cell's checkpoint comes from."""
+        return self.trained_by or self.name
+
+
+def _meanfuser(name: str, groups: tuple[str, ...], seed: int = SEED, **fields) -> Cell:
+    return Cell(name, "meanfuser", {**MEANFUSER_CPU, **fields}, seed=seed, groups=groups)
+
+
+CELLS: tuple[Cell, ...] = (
+    _meanfuser("meanfuser", ("main", "modules", "components", "multimodality", "seeds")),
+    _meanfuser("meanfuser_seed2", ("seeds",), seed=SEED + 1),
+    Cell("transfuser", "transfuser", {"head_ffn_dim": 512}, groups=("main", "modules")),
+    Cell("diffusiondrive", "diffusiondrive", {"decoder_ffn_dim": 256}, groups=("main", "modules", "seeds")),
+    Cell("diffusiondrive_seed2", "diffusiondrive", {"decoder_ffn_dim": 256}, seed=SEED + 1, groups=("seeds",)),
+    _meanfuser("flow_matching_n1", ("main", "steps"), prob_r_eq_t=1.0, sampler_mean_velocity=False),
+    *(Cell(f"flow_matching_n{n}", trained_by="flow_matching_n1", eval_overrides={"num_inference_steps": n}, groups=("main", "steps"))
+      for n in (2, 5, 10)),
+    _meanfuser("m0_gaussian_classifier", ("modules", "multimodality"), prior="gaussian", selector="classifier"),
+    _meanfuser("m1_gmn_classifier", ("modules", "multimodality"), selector="classifier"),
+    _meanfuser("m3_gmn_average", ("modules",), selector="average"),
+    *(_meanfuser(f"gmn_k{k}", ("components",), num_proposals=k) for k in (2, 16, 32)),
+    _meanfuser("gmn_manual", ("components",), gmn_method="manual"),
+)
+
+
+def cell(name: str) -> Cell:
+    for c in CELLS:
+        if c.name == name:
+            return c
+    raise KeyError(f"benchmark cell {name!r}: unknown; cells: {[c.name for c in CELLS]}")

@@ -1,0 +1,133 @@
+"""Benchmark runner (issue 5): train, select on validation seeds, evaluate on test seeds, every cell.
+
+``python -m meanfuser_policy.benchmark.runner [--cells NAME ...]`` runs the cells of
+:mod:`meanfuser_policy.benchmark.cells` in order. Each stage resumes what an earlier run left:
+
+1. train: ``lerobot-train`` into ``outputs/benchmark/<run>`` (``--resume`` from the last checkpoint of a
+   cut-off run; skipped when the final checkpoint exists; evaluation-only cells reuse their run);
+2. select: the last ``--select-last`` checkpoints drive ``--val-episodes`` validation episodes per
+   scenario (:mod:`meanfuser_policy.eval.select_checkpoint`; skipped when ``selection.json`` exists);
+3. evaluate: ``--episodes`` test episodes per scenario into ``reports/benchmark/eval/<cell>`` (finished
+   episodes are kept and skipped on rerun);
+4. record: one line per finished cell in ``reports/benchmark/results.jsonl``, written at once; a cell
+   already there is skipped.
+
+Run nothing else on the machine meanwhile: two CPU-bound jobs on 2 cores slow each other several-fold.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import shutil
+import subprocess
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+from tqdm import tqdm
+
+from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY, Cell, cell
+from meanfuser_policy.data.splits import split_seeds
+from meanfuser_policy.eval.run import SPARE_SEEDS, evaluate_scenario
+from meanfuser_policy.eval.select_checkpoint import select
+from meanfuser_policy.eval.summary import summarize, write_summary
+
+logger = logging.getLogger(__name__)
+
+
+def _flag(value) -> str:
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
+def train_command(c: Cell, run: Path, data: Path, steps: int, batch_size: int) -> list[str]:
+    """The ``lerobot-train`` command line of a fresh run (the shared budget plus the cell's fields)."""
+    fields = {**SHARED_POLICY, **c.policy}
+    return [
+        sys.executable, "-m", "lerobot.scripts.lerobot_train", f"--policy.type={c.policy_type}",
+        f"--dataset.repo_id=local/{data.name}", f"--dataset.root={data}", "--policy.push_to_hub=false", "--policy.device=cpu",
+        f"--steps={steps}", f"--batch_size={batch_size}", f"--seed={c.seed}", f"--policy.scheduler_decay_steps={steps}",
+        f"--save_freq={max(1, steps // 4)}", "--log_freq=50", "--num_workers=1", "--wandb.enable=false",
+        f"--output_dir={run}", f"--job_name={c.run_name}", *(f"--policy.{k}={_flag(v)}" for k, v in fields.items()),
+    ]
+
+
+def train(c: Cell, run: Path, data: Path, steps: int, batch_size: int) -> None:
+    final = run / "checkpoints" / f"{steps:06d}" / "pretrained_model" / "model.safetensors"
+    if final.exists():
+        return
+    last = run / "checkpoints" / "last" / "pretrained_model" / "train_config.json"
+    if last.exists():
+        logger.info("%s: resuming the cut-off training run in %s", c.run_name, run)
+        command = [sys.executable, "-m", "lerobot.scripts.lerobot_train", f"--config_path={last}", "--resume=true", f"--steps={steps}"]
+    else:
+        if run.exists():  # lerobot-train refuses an existing output dir; one without a checkpoint holds nothing
+            logger.warning("%s: %s has no checkpoint yet; starting it again", c.run_name, run)
+            shutil.rmtree(run)
+        command = train_command(c, run, data, steps, batch_size)
+    logger.info("%s: %s", c.run_name, " ".join(command[2:]))
+    subprocess.run(command, check=True)
+
+
+def run_cell(c: Cell, args: argparse.Namespace) -> dict:
+    """Train (unless evaluation-only), select and evaluate one cell; returns its results line."""
+    run = args.runs / c.run_name
+    if c.trained_by is None:
+        train(c, run, args.data, args.steps, args.batch_size)
+    elif not (run / "checkpoints").exists():
+        raise FileNotFoundError(f"cell {c.name}: evaluates the run of {c.trained_by!r}, which is not trained yet ({run})")
+    selection_file = run / "selection.json"
+    if selection_file.exists():
+        decision = json.loads(selection_file.read_text())
+    else:
+        decision = select(run, args.scenarios, args.val_episodes, args.workers, last=args.select_last)
+    seeds = split_seeds("test", 0, args.episodes)
+    spare = split_seeds("test", args.episodes, SPARE_SEEDS * args.workers)
+    out = args.eval_root / c.name
+    results = {}
+    for scenario in args.scenarios:
+        rows = evaluate_scenario(str(run / "best"), scenario, seeds, spare, out, args.workers, overrides=c.eval_overrides)
+        results[scenario] = summarize([r for r in rows if r["seed"] in set(seeds)])
+    write_summary(results, c.name, out)
+    return {
+        "cell": c.name, **{k: v for k, v in asdict(c).items() if k != "name"}, "shared_policy": SHARED_POLICY,
+        "budget": {"steps": args.steps, "batch_size": args.batch_size}, "checkpoint": decision["best"],
+        "test_episodes_per_scenario": args.episodes, "scenarios": results,
+    }
+
+
+def finished_cells(path: Path) -> set[str]:
+    if not path.exists():
+        return set()
+    return {json.loads(line)["cell"] for line in path.read_text().splitlines() if line.strip()}
+
+
+def main(argv: list[str] | None = None) -> None:
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--cells", nargs="+", default=None, help=f"default: all, in order ({', '.join(c.name for c in CELLS)})")
+    p.add_argument("--data", type=Path, default=Path("data/demos_train"))
+    p.add_argument("--runs", type=Path, default=Path("outputs/benchmark"))
+    p.add_argument("--eval-root", type=Path, default=Path("reports/benchmark/eval"))
+    p.add_argument("--results", type=Path, default=Path("reports/benchmark/results.jsonl"))
+    p.add_argument("--scenarios", nargs="+", default=["highway", "merge"])
+    p.add_argument("--steps", type=int, default=BUDGET["steps"])
+    p.add_argument("--batch-size", type=int, default=BUDGET["batch_size"])
+    p.add_argument("--episodes", type=int, default=100, help="test episodes per scenario")
+    p.add_argument("--val-episodes", type=int, default=10, help="validation episodes per scenario and checkpoint")
+    p.add_argument("--select-last", type=int, default=2, help="checkpoints compared on the validation seeds")
+    p.add_argument("--workers", type=int, default=2)
+    args = p.parse_args(argv)
+    todo = [cell(n) for n in args.cells] if args.cells else list(CELLS)
+    done = finished_cells(args.results)
+    args.results.parent.mkdir(parents=True, exist_ok=True)
+    for c in tqdm([c for c in todo if c.name not in done], desc="benchmark cells", unit="cell"):
+        record = run_cell(c, args)
+        with args.results.open("a") as f:
+            f.write(json.dumps(record) + "\n")
+        logger.info("%s: done (%s)", c.name, ", ".join(f"{s} ep. PDMS {r['episode_pdms']['mean']:.3f}" for s, r in record["scenarios"].items()))
+
+
+if __name__ == "__main__":
+    main()

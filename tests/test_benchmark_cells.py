@@ -1,0 +1,42 @@
+"""The benchmark's cells are a fair comparison: known policy types, valid fields, one shared budget."""
+
+import dataclasses
+from pathlib import Path
+
+from lerobot.configs import PreTrainedConfig
+
+import lerobot_policy_meanfuser  # noqa: F401  (registers the policy types)
+from meanfuser_policy.benchmark.cells import CELLS, SHARED_POLICY
+from meanfuser_policy.benchmark.runner import finished_cells, train_command
+
+
+def test_every_cell_builds_a_valid_config_of_a_registered_type():
+    names = [c.name for c in CELLS]
+    assert len(names) == len(set(names))
+    for i, c in enumerate(CELLS):
+        if c.trained_by is not None:  # evaluation-only: the run it reuses comes earlier
+            assert c.trained_by in names[:i] and not c.policy
+            source = next(s for s in CELLS if s.name == c.trained_by)
+            config_cls = PreTrainedConfig.get_choice_class(source.policy_type)
+            config_cls(**{**SHARED_POLICY, **source.policy, **c.eval_overrides})
+            continue
+        config_cls = PreTrainedConfig.get_choice_class(c.policy_type)
+        assert set(c.policy) <= {f.name for f in dataclasses.fields(config_cls)}, c.name
+        config_cls(**{**SHARED_POLICY, **c.policy})  # validates
+
+
+def test_the_train_command_carries_the_shared_budget_and_the_cell_fields():
+    m0 = next(c for c in CELLS if c.name == "m0_gaussian_classifier")
+    command = train_command(m0, Path("out/m0"), Path("data/demos_train"), steps=5000, batch_size=32)
+    assert "--policy.type=meanfuser" in command and "--steps=5000" in command and "--batch_size=32" in command
+    assert "--policy.prior=gaussian" in command and "--policy.selector=classifier" in command
+    assert "--policy.bev_history_frames=2" in command and "--save_freq=1250" in command
+    fm = next(c for c in CELLS if c.name == "flow_matching_n1")
+    assert "--policy.sampler_mean_velocity=false" in train_command(fm, Path("o"), Path("d"), 10, 2)
+
+
+def test_finished_cells_are_read_back(tmp_path):
+    path = tmp_path / "results.jsonl"
+    assert finished_cells(path) == set()
+    path.write_text('{"cell": "meanfuser"}\n{"cell": "transfuser"}\n')
+    assert finished_cells(path) == {"meanfuser", "transfuser"}
