@@ -12,8 +12,9 @@ Two kinds of entries:
   checkpoint shipped in the package (:data:`DEFAULT_CHECKPOINT`).
 
 :func:`make_policy` takes a registered name or directly a location; the checkpoint's ``config.json``
-``type`` picks the TensorDict face (this package's planners, ``meanfuser`` and its baselines ->
-:class:`~meanfuser_policy.policy.tensordict_module.PlannerActor`).
+``type`` picks the TensorDict face: this package's planners (``meanfuser`` and its baselines) ->
+:class:`~meanfuser_policy.policy.tensordict_module.PlannerActor`; any other LeRobot policy type (e.g.
+LeRobot's ``diffusion`` trained on our data) -> :class:`~meanfuser_policy.policy.lerobot_actor.LeRobotActor`.
 """
 
 from __future__ import annotations
@@ -99,12 +100,15 @@ def load_checkpoint(location: str | Path, **kwargs) -> TensorDictModuleBase:
     from meanfuser_policy.policy.configuration_bev_planner import BevPlannerConfig
 
     known = PreTrainedConfig.get_known_choices()
-    if policy_type in known and issubclass(known[policy_type], BevPlannerConfig):
+    if policy_type not in known:
+        raise ValueError(f"checkpoint {location}: policy type {policy_type!r} is not a registered LeRobot policy type ({sorted(known)})")
+    if issubclass(known[policy_type], BevPlannerConfig):
         from meanfuser_policy.policy.tensordict_module import PlannerActor
 
         return PlannerActor.from_pretrained(path, **kwargs)
-    ours = sorted(name for name, cls in known.items() if issubclass(cls, BevPlannerConfig))
-    raise ValueError(f"checkpoint {location}: policy type {policy_type!r} has no TensorDict face here (known: {ours})")
+    from meanfuser_policy.policy.lerobot_actor import LeRobotActor
+
+    return LeRobotActor.from_pretrained(path, **kwargs)
 
 
 def make_policy(name: str, **kwargs) -> TensorDictModuleBase:

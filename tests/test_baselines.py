@@ -140,3 +140,39 @@ def test_diffusiondrive_save_load_round_trip_and_unfitted_error(tmp_path):
         DiffusionDrivePolicy(config).plan(batch())
     with pytest.raises(ValueError, match="inference_noise_level: expected a noise level in"):
         DiffusionDriveConfig(inference_noise_level=2000)
+
+
+def test_a_lerobot_diffusion_policy_drives_through_the_registry(tmp_path):
+    """LeRobot's own diffusion policy (the external peer) gets its TensorDict face from the registry."""
+    from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
+    from lerobot.policies.diffusion.modeling_diffusion import DiffusionPolicy
+    from lerobot.policies.factory import make_pre_post_processors
+
+    from meanfuser_policy.policy.lerobot_actor import LeRobotActor
+
+    torch.manual_seed(0)
+    config = DiffusionConfig(
+        input_features=default_input_features(), output_features=default_output_features(), device="cpu",
+        n_obs_steps=2, horizon=8, n_action_steps=1, drop_n_last_frames=6, down_dims=(16, 32), num_inference_steps=2,
+        pretrained_backbone_weights=None, spatial_softmax_num_keypoints=8, diffusion_step_embed_dim=16,  # no downloads here
+    )
+    policy = DiffusionPolicy(config)
+    plans = straight_plans(64).reshape(64, 24)
+    stats = {
+        "observation.images.bev": {"mean": torch.full((3, 1, 1), 0.5), "std": torch.full((3, 1, 1), 0.25)},
+        "observation.state": {"min": torch.zeros(7), "max": torch.full((7,), 30.0)},
+        "action": {"min": plans.min(0).values, "max": plans.max(0).values},
+    }
+    pre, post = make_pre_post_processors(config, dataset_stats=stats)
+    path = tmp_path / "checkpoints" / "last" / "pretrained_model"
+    for part in (policy, pre, post):
+        part.save_pretrained(path)
+    actor = registry.make_policy(str(tmp_path))
+    assert isinstance(actor, LeRobotActor) and actor.in_keys[-1] == "is_init" and actor.out_keys == ["action"]
+    td = observation((2,))
+    td["is_init"] = torch.ones(2, 1, dtype=torch.bool)
+    out = actor(td)
+    assert out["action"].shape == (2, 8, 3) and torch.isfinite(out["action"]).all()
+    # unnormalised into the training plans' range (min-max normalisation, clipped noise)
+    low, high = stats["action"]["min"].reshape(8, 3), stats["action"]["max"].reshape(8, 3)
+    assert ((out["action"] >= low - 1e-3) & (out["action"] <= high + 1e-3)).all()

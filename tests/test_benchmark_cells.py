@@ -22,7 +22,7 @@ def test_every_cell_builds_a_valid_config_of_a_registered_type():
             continue
         config_cls = PreTrainedConfig.get_choice_class(c.policy_type)
         assert set(c.policy) <= {f.name for f in dataclasses.fields(config_cls)}, c.name
-        config_cls(**{**SHARED_POLICY, **c.policy})  # validates
+        config_cls(**{**(SHARED_POLICY if c.shared else {}), **c.policy})  # validates
 
 
 def test_the_train_command_carries_the_shared_budget_and_the_cell_fields():
@@ -33,6 +33,9 @@ def test_the_train_command_carries_the_shared_budget_and_the_cell_fields():
     assert "--policy.bev_history_frames=2" in command and "--save_freq=1250" in command
     fm = next(c for c in CELLS if c.name == "flow_matching_n1")
     assert "--policy.sampler_mean_velocity=false" in train_command(fm, Path("o"), Path("d"), 10, 2)
+    diffusion = train_command(next(c for c in CELLS if c.name == "lerobot_diffusion"), Path("o"), Path("d"), 10, 2)
+    assert "--policy.type=diffusion" in diffusion and "--policy.pretrained_backbone_weights=null" in diffusion
+    assert not any("bev_history_frames" in a or "scheduler_decay_steps" in a for a in diffusion)  # its own defaults
 
 
 def test_finished_cells_are_read_back(tmp_path):

@@ -87,3 +87,15 @@ def test_a_history_checkpoint_drives_in_a_torchrl_collector(tmp_path):
     out = next(iter(collector))
     collector.shutdown()
     assert out["action"].shape == (3, 8, 3) and torch.isfinite(out["action"]).all()
+
+
+def test_env_history_restarts_only_the_flagged_envs():
+    from meanfuser_policy.policy.history import EnvHistory
+
+    history = EnvHistory(3)
+    first = history(torch.tensor([[1.0], [10.0]]), torch.tensor([True, True]))
+    assert first[:, :, 0].tolist() == [[1, 1, 1], [10, 10, 10]]  # an episode's first value stands in for the past
+    second = history(torch.tensor([[2.0], [20.0]]), torch.tensor([False, False]))
+    assert second[:, :, 0].tolist() == [[1, 1, 2], [10, 10, 20]]
+    third = history(torch.tensor([[3.0], [5.0]]), torch.tensor([False, True]))  # env 1 starts a new episode
+    assert third[:, :, 0].tolist() == [[1, 2, 3], [5, 5, 5]]

@@ -95,8 +95,11 @@ def test_checkpoint_selection_uses_validation_seeds(checkpoint, tmp_path):
 def test_the_shipped_checkpoint_loads_by_name_and_plans():
     actor = registry.make_policy("meanfuser")
     assert registry.resolve_checkpoint(registry.DEFAULT_CHECKPOINT) == registry.DEFAULT_CHECKPOINT
+    assert actor.policy.config.bev_history_frames == 2 and "is_init" in actor.in_keys  # the recipe's BEV history
     torch.manual_seed(0)
-    out = actor(observation((2,)))
+    td = observation((2,))
+    td["is_init"] = torch.ones(2, 1, dtype=torch.bool)
+    out = actor(td)
     k = actor.policy.config.num_proposals
     assert out["action"].shape == (2, 8, 3) and out["planner", "proposals"].shape == (2, k, 8, 3)
     assert bool(actor.policy.model.prior.fitted) and torch.isfinite(out["action"]).all()

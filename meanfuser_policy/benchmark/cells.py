@@ -35,6 +35,8 @@ class Cell:
         trained_by: an evaluation-only cell: the cell whose checkpoint it evaluates.
         eval_overrides: config fields changed at evaluation (e.g. ``num_inference_steps``).
         groups: the report tables the row appears in.
+        shared: the cell is one of this package's planners and trains with :data:`SHARED_POLICY`; an
+            external peer (LeRobot's diffusion policy) keeps its own defaults except ``policy``.
     """
 
     name: str
@@ -44,6 +46,7 @@ class Cell:
     trained_by: str | None = None
     eval_overrides: dict = field(default_factory=dict)
     groups: tuple[str, ...] = ()
+    shared: bool = True
 
     @property
     def run_name(self) -> str:
@@ -69,6 +72,12 @@ CELLS: tuple[Cell, ...] = (
     _meanfuser("m3_gmn_average", ("modules",), selector="average"),
     *(_meanfuser(f"gmn_k{k}", ("components",), num_proposals=k) for k in (2, 16, 32)),
     _meanfuser("gmn_manual", ("components",), gmn_method="manual"),
+    # LeRobot's own diffusion policy, adapted only where this data and machine require it: each action is
+    # already a 4 s plan, so it predicts 8 of them (4 s, the shortest horizon its U-Net allows) and
+    # executes one per step like every planner here; the last 6 frames of an episode lack that future
+    # (LeRobot's rule: horizon - n_action_steps - n_obs_steps + 1); no ImageNet weights can be downloaded.
+    Cell("lerobot_diffusion", "diffusion", {"horizon": 8, "n_action_steps": 1, "drop_n_last_frames": 6, "pretrained_backbone_weights": None},
+         groups=("main",), shared=False),
 )
 
 

@@ -38,16 +38,24 @@ logger = logging.getLogger(__name__)
 
 
 def _flag(value) -> str:
-    return str(value).lower() if isinstance(value, bool) else str(value)
+    """A config value as draccus parses it on the command line."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, (tuple, list)):
+        return "[" + ",".join(_flag(v) for v in value) + "]"
+    return str(value)
 
 
 def train_command(c: Cell, run: Path, data: Path, steps: int, batch_size: int) -> list[str]:
     """The ``lerobot-train`` command line of a fresh run (the shared budget plus the cell's fields)."""
-    fields = {**SHARED_POLICY, **c.policy}
+    # This package's planners share the encoder and optimiser fields and decay over the whole run.
+    fields = {**SHARED_POLICY, "scheduler_decay_steps": steps, **c.policy} if c.shared else dict(c.policy)
     return [
         sys.executable, "-m", "lerobot.scripts.lerobot_train", f"--policy.type={c.policy_type}",
         f"--dataset.repo_id=local/{data.name}", f"--dataset.root={data}", "--policy.push_to_hub=false", "--policy.device=cpu",
-        f"--steps={steps}", f"--batch_size={batch_size}", f"--seed={c.seed}", f"--policy.scheduler_decay_steps={steps}",
+        f"--steps={steps}", f"--batch_size={batch_size}", f"--seed={c.seed}",
         f"--save_freq={max(1, steps // 4)}", "--log_freq=50", "--num_workers=1", "--wandb.enable=false",
         f"--output_dir={run}", f"--job_name={c.run_name}", *(f"--policy.{k}={_flag(v)}" for k, v in fields.items()),
     ]
@@ -91,7 +99,7 @@ def run_cell(c: Cell, args: argparse.Namespace) -> dict:
         results[scenario] = summarize([r for r in rows if r["seed"] in set(seeds)])
     write_summary(results, c.name, out)
     return {
-        "cell": c.name, **{k: v for k, v in asdict(c).items() if k != "name"}, "shared_policy": SHARED_POLICY,
+        "cell": c.name, **{k: v for k, v in asdict(c).items() if k != "name"}, "shared_policy": SHARED_POLICY if c.shared else None,
         "budget": {"steps": args.steps, "batch_size": args.batch_size}, "checkpoint": decision["best"],
         "test_episodes_per_scenario": args.episodes, "scenarios": results,
     }

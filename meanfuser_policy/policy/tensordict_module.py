@@ -29,10 +29,10 @@ from tensordict.nn import TensorDictModuleBase
 
 from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, OBS_STATE
 from meanfuser_policy.eval.policies import ACTION, PROPOSALS
+from meanfuser_policy.policy.history import IS_INIT, EnvHistory, episode_starts
 from meanfuser_policy.policy.modeling_bev_planner import BevPlannerPolicy
 
 WEIGHTS = ("planner", "weights")
-IS_INIT = "is_init"
 
 
 def check_observation(key: str, value: torch.Tensor) -> None:
@@ -40,6 +40,31 @@ def check_observation(key: str, value: torch.Tensor) -> None:
     if value.is_floating_point() and not torch.isfinite(value).all():
         bad = (~torch.isfinite(value)).nonzero()[0].tolist()
         raise ValueError(f"observation {key!r}: expected finite values, got {value[tuple(bad)].item()} at index {tuple(bad)}")
+
+
+def load_lerobot_policy(path: str | Path, device: str = "cpu", overrides: dict | None = None):
+    """``(policy, preprocessor, postprocessor)`` of a ``save_pretrained`` directory; the policy class
+    follows the ``type`` of its ``config.json``, as in LeRobot. ``overrides`` replace config fields
+    (validated again by the config), e.g. ``{"num_inference_steps": 5}``."""
+    from lerobot.configs import PreTrainedConfig
+    from lerobot.policies.factory import get_policy_class
+
+    import lerobot_policy_meanfuser  # noqa: F401  (registers this package's policy types)
+
+    config = PreTrainedConfig.from_pretrained(str(path))
+    if overrides:
+        unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(config)})
+        if unknown:
+            raise ValueError(f"overrides: {unknown} are not fields of {type(config).__name__}")
+        config = dataclasses.replace(config, **overrides)
+    policy = get_policy_class(config.type).from_pretrained(str(path), config=config)
+    policy.config.device = device
+    policy.to(device)
+    device_override = {"device_processor": {"device": device}}
+    preprocessor, postprocessor = make_pre_post_processors(
+        policy.config, pretrained_path=str(path), preprocessor_overrides=device_override, postprocessor_overrides={"device_processor": {"device": "cpu"}}
+    )
+    return policy, preprocessor, postprocessor
 
 
 class PlannerActor(TensorDictModuleBase):
@@ -56,45 +81,18 @@ class PlannerActor(TensorDictModuleBase):
 
     def reset(self) -> None:
         """Forget every env's BEV history."""
-        self._history: torch.Tensor | None = None  # (B, n - 1, 3, H, W), oldest first
+        self._history = EnvHistory(self.history_frames)
 
     def _with_history(self, image: torch.Tensor, td: TensorDictBase) -> torch.Tensor:
         """``(B, 3, H, W)`` current frames -> ``(B, n, 3, H, W)`` with each env's earlier frames."""
-        n = self.history_frames
-        if n == 1:
+        if self.history_frames == 1:
             return image
-        if IS_INIT not in td.keys():
-            raise KeyError(
-                f"PlannerActor: this checkpoint sees {n} BEV frames and needs {IS_INIT!r} to know where "
-                "episodes start; add torchrl.envs.InitTracker() to the env"
-            )
-        start = td.get(IS_INIT).reshape(-1).to(image.device, torch.bool)
-        if self._history is None or self._history.shape[0] != image.shape[0] or self._history.shape[2:] != image.shape[1:]:
-            start = torch.ones_like(start)
-            self._history = image[:, None].repeat(1, n - 1, 1, 1, 1)
-        history = torch.where(start[:, None, None, None, None], image[:, None], self._history)
-        frames = torch.cat([history, image[:, None]], dim=1)
-        self._history = frames[:, 1:]
-        return frames
+        return self._history(image, episode_starts(td, type(self).__name__, self.history_frames))
 
     @classmethod
     def from_pretrained(cls, path: str | Path, device: str = "cpu", overrides: dict | None = None) -> PlannerActor:
-        """Load a ``save_pretrained`` directory (policy + ``policy_preprocessor.json``); the policy class
-        follows the ``type`` of its ``config.json``, as in LeRobot. ``overrides`` replace config fields
-        (validated again), e.g. ``{"num_inference_steps": 5}`` to sample in 5 steps."""
-        from lerobot.configs import PreTrainedConfig
-        from lerobot.policies.factory import get_policy_class
-
-        config = PreTrainedConfig.from_pretrained(str(path))
-        if overrides:
-            unknown = sorted(set(overrides) - {f.name for f in dataclasses.fields(config)})
-            if unknown:
-                raise ValueError(f"overrides: {unknown} are not fields of {type(config).__name__}")
-            config = dataclasses.replace(config, **overrides)
-        policy = get_policy_class(config.type).from_pretrained(str(path), config=config)
-        policy.config.device = device
-        policy.to(device)
-        preprocessor, _ = make_pre_post_processors(policy.config, pretrained_path=str(path), preprocessor_overrides={"device_processor": {"device": device}})
+        """Load a ``save_pretrained`` directory (:func:`load_lerobot_policy`)."""
+        policy, preprocessor, _ = load_lerobot_policy(path, device, overrides)
         return cls(policy, preprocessor)
 
     @torch.no_grad()
