@@ -162,10 +162,7 @@ class DiffusionDriveModel(nn.Module):
             loss_reg = loss_reg + F.l1_loss(poses[torch.arange(batch), positive], plans)
         total = c.cls_loss_weight * loss_cls + c.reg_loss_weight * loss_reg
         parts = {"loss_score": loss_cls.item(), "loss_trajectory": loss_reg.item()}
-        if semantic is not None and c.map_loss_weight > 0:
-            loss_map = self.map_head.loss(enc["feature_map"], semantic)
-            total = total + c.map_loss_weight * loss_map
-            parts["loss_map"] = loss_map.item()
+        total = self.map_head.add_loss(total, parts, enc["feature_map"], semantic, c.map_loss_weight)
         return total, parts
 
     def inference_timesteps(self) -> list[int]:

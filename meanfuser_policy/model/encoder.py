@@ -98,3 +98,12 @@ class MapHead(nn.Module):
     def loss(self, feature_map: Tensor, semantic: Tensor) -> Tensor:
         """Cross-entropy against the class indices ``semantic (B, H, W)``."""
         return F.cross_entropy(self(feature_map, tuple(semantic.shape[-2:])), semantic.long())
+
+    def add_loss(self, total: Tensor, parts: dict[str, float], feature_map: Tensor, semantic: Tensor | None, weight: float) -> Tensor:
+        """``total + weight * loss`` (and ``parts["loss_map"]``) when a label is given and the weight is
+        positive; ``total`` unchanged otherwise. Every planner's auxiliary map loss goes through here."""
+        if semantic is None or weight <= 0:
+            return total
+        loss_map = self.loss(feature_map, semantic)
+        parts["loss_map"] = loss_map.item()
+        return total + weight * loss_map

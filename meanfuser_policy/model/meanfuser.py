@@ -101,10 +101,7 @@ class MeanFuserModel(nn.Module):
         loss_sel = self.selector.loss(plan, weights, proposals, x[:, 0])
         total = c.meanflow_loss_weight * loss_mf + c.selector_loss_weight * loss_sel
         parts = {"loss_meanflow": loss_mf.item(), "loss_selector": loss_sel.item()}
-        if semantic is not None and c.map_loss_weight > 0:
-            loss_map = self.map_head.loss(enc["feature_map"], semantic)
-            total = total + c.map_loss_weight * loss_map
-            parts["loss_map"] = loss_map.item()
+        total = self.map_head.add_loss(total, parts, enc["feature_map"], semantic, c.map_loss_weight)
         return total, parts
 
     @torch.no_grad()

@@ -70,10 +70,7 @@ class TransFuserModel(nn.Module):
         loss_traj = F.l1_loss(plan, plans)
         total = self.config.trajectory_loss_weight * loss_traj
         parts = {"loss_trajectory": loss_traj.item()}
-        if semantic is not None and self.config.map_loss_weight > 0:
-            loss_map = self.map_head.loss(enc["feature_map"], semantic)
-            total = total + self.config.map_loss_weight * loss_map
-            parts["loss_map"] = loss_map.item()
+        total = self.map_head.add_loss(total, parts, enc["feature_map"], semantic, self.config.map_loss_weight)
         return total, parts
 
     @torch.no_grad()
