@@ -26,7 +26,7 @@ def transfuser(**overrides) -> TransFuserPolicy:
     fields = {**SMALL, "head_ffn_dim": 64, **overrides}
     config = TransFuserConfig(input_features=default_input_features(), output_features=default_output_features(), device="cpu", **fields)
     policy = TransFuserPolicy(config)
-    policy.model.fit_plan_statistics(straight_plans(64))
+    policy.model.fit_on_plans(straight_plans(64))
     return policy
 
 
@@ -80,7 +80,7 @@ def diffusiondrive(**overrides) -> DiffusionDrivePolicy:
     fields = {**SMALL, "decoder_ffn_dim": 64, "num_anchors": 6, "point_embed_dim": 8, **overrides}
     config = DiffusionDriveConfig(input_features=default_input_features(), output_features=default_output_features(), device="cpu", **fields)
     policy = DiffusionDrivePolicy(config)
-    policy.model.fit_anchors(straight_plans(64))
+    policy.model.fit_on_plans(straight_plans(64))
     return policy
 
 

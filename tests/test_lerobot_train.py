@@ -38,7 +38,7 @@ def test_train_resume_and_evaluate(dataset, tmp_path):
         "--save_freq=2", "--log_freq=1", "--num_workers=0", "--wandb.enable=false", f"--output_dir={out}", *SMALL,
     ])
     assert "loss_map" in log  # the semantic target reached the policy through LeRobot's processors
-    assert "fitted the codec and the gmn prior" in log
+    assert "meanfuser: fitted on the" in log  # the codec and the GMN saw the dataset's plans
     last = out / "checkpoints" / "last" / "pretrained_model"
     assert (last / "model.safetensors").exists()
     log = run([

@@ -28,7 +28,7 @@ def small_config(**overrides) -> MeanFuserConfig:
 def make_policy(**overrides) -> MeanFuserPolicy:
     torch.manual_seed(0)
     policy = MeanFuserPolicy(small_config(**overrides))
-    policy.model.fit_prior(straight_plans(64))
+    policy.model.fit_on_plans(straight_plans(64))
     return policy
 
 

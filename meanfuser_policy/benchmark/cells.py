@@ -76,7 +76,8 @@ CELLS: tuple[Cell, ...] = (
     # already a 4 s plan, so it predicts 8 of them (4 s, the shortest horizon its U-Net allows) and
     # executes one per step like every planner here; the last 6 frames of an episode lack that future
     # (LeRobot's rule: horizon - n_action_steps - n_obs_steps + 1); no ImageNet weights can be downloaded.
-    Cell("lerobot_diffusion", "diffusion", {"horizon": 8, "n_action_steps": 1, "drop_n_last_frames": 6, "pretrained_backbone_weights": None},
+    Cell("lerobot_diffusion", "diffusion", {"horizon": 8, "n_action_steps": 1, "drop_n_last_frames": 6, "pretrained_backbone_weights": None,
+                                       "down_dims": (128, 256, 512)},
          groups=("main",), shared=False),
 )
 

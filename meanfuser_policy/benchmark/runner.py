@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import shutil
 import subprocess
 import sys
@@ -35,6 +36,14 @@ from meanfuser_policy.eval.select_checkpoint import select
 from meanfuser_policy.eval.summary import summarize, write_summary
 
 logger = logging.getLogger(__name__)
+
+LOADER_WORKERS = 2
+TRAIN_ENV = {"OMP_NUM_THREADS": "1", "HF_HUB_OFFLINE": "1"}
+"""How ``lerobot-train`` shares the 2 cores: one torch thread for the update and two loader processes.
+LeRobot's loader spends ~18 ms of CPU per sample on a 2-frame history query (5 ms without), as much as
+the update itself; measured over steps 41-60 of MeanFuser: 0.78 s/step with 2 torch threads and 1
+loader, 0.55 with 1 thread and 1 loader, 0.50 with 1 thread and 2 loaders. The sampler (and so every
+batch) is the same whatever the worker count."""
 
 
 def _flag(value) -> str:
@@ -56,7 +65,7 @@ def train_command(c: Cell, run: Path, data: Path, steps: int, batch_size: int) -
         sys.executable, "-m", "lerobot.scripts.lerobot_train", f"--policy.type={c.policy_type}",
         f"--dataset.repo_id=local/{data.name}", f"--dataset.root={data}", "--policy.push_to_hub=false", "--policy.device=cpu",
         f"--steps={steps}", f"--batch_size={batch_size}", f"--seed={c.seed}",
-        f"--save_freq={max(1, steps // 4)}", "--log_freq=50", "--num_workers=1", "--wandb.enable=false",
+        f"--save_freq={max(1, steps // 4)}", "--log_freq=50", f"--num_workers={LOADER_WORKERS}", "--wandb.enable=false",
         f"--output_dir={run}", f"--job_name={c.run_name}", *(f"--policy.{k}={_flag(v)}" for k, v in fields.items()),
     ]
 
@@ -75,7 +84,7 @@ def train(c: Cell, run: Path, data: Path, steps: int, batch_size: int) -> None:
             shutil.rmtree(run)
         command = train_command(c, run, data, steps, batch_size)
     logger.info("%s: %s", c.run_name, " ".join(command[2:]))
-    subprocess.run(command, check=True)
+    subprocess.run(command, check=True, env={**os.environ, **TRAIN_ENV})
 
 
 def run_cell(c: Cell, args: argparse.Namespace) -> dict:
@@ -95,7 +104,8 @@ def run_cell(c: Cell, args: argparse.Namespace) -> dict:
     out = args.eval_root / c.name
     results = {}
     for scenario in args.scenarios:
-        rows = evaluate_scenario(str(run / "best"), scenario, seeds, spare, out, args.workers, overrides=c.eval_overrides)
+        rows = evaluate_scenario(str(run / "best"), scenario, seeds, spare, out, args.workers, overrides=c.eval_overrides,
+                                  coverage="modules" in c.groups)
         results[scenario] = summarize([r for r in rows if r["seed"] in set(seeds)])
     write_summary(results, c.name, out)
     return {

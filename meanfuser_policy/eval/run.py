@@ -78,14 +78,17 @@ def _info(td: TensorDictBase) -> dict:
     return {key: td[key].cpu().numpy() for key in INFO_KEYS}
 
 
-def _record_step(episode: _Episode, td: TensorDictBase, keep_frames: bool) -> None:
-    """Add one collected step (root = state at plan time, ``next`` = the step's outcome)."""
+def _record_step(episode: _Episode, td: TensorDictBase, keep_frames: bool, coverage: bool = False) -> None:
+    """Add one collected step (root = state at plan time, ``next`` = the step's outcome). With
+    ``coverage``, a planner without proposals counts its plan as its single proposal (D = 0)."""
     info = _info(td)
     start = info["ego_pose"][info["substeps_valid"]][-1]
     plan = td[ACTION].cpu().numpy().astype(np.float64)
     episode.plans_map.append(np.concatenate([start[None], ego_to_map_poses(plan, start)]))
     episode.reference_progress.append(float(td[REFERENCE_PROGRESS].reshape(-1)[0]))
     proposals = td.get(PROPOSALS, None)
+    if proposals is None and coverage:
+        proposals = td[ACTION][None]
     if proposals is not None:
         props = proposals.cpu().numpy().astype(np.float64)
         episode.diversity.append(diversity(props))
@@ -125,10 +128,11 @@ def _read_rows(path: Path) -> list[dict]:
 
 def evaluate_scenario(
     policy_name: str, scenario: str, seeds: list[int], spare: list[int], out: Path, workers: int = 1,
-    env_config: dict | None = None, overrides: dict | None = None,
+    env_config: dict | None = None, overrides: dict | None = None, coverage: bool = False,
 ) -> list[dict]:
     """Run the episodes of ``seeds`` not yet in ``<out>/<scenario>.jsonl``; returns every row of that file.
-    ``overrides`` change a checkpoint's config fields at load time (e.g. ``num_inference_steps``)."""
+    ``overrides`` change a checkpoint's config fields at load time (e.g. ``num_inference_steps``);
+    ``coverage`` measures a single-plan planner's plan as its one proposal (min-L2, off-road, D = 0)."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{scenario}.jsonl"
     rows = _read_rows(path)
@@ -140,12 +144,13 @@ def evaluate_scenario(
     duration = env_config.get("duration") or SCENARIO_DURATIONS[scenario]
     policy = CheckedPolicy(registry.make_policy(policy_name, **({"overrides": overrides} if overrides else {})))
     # The demonstrator's plan at every state is needed only to copy it or to measure proposal coverage.
-    needs_demonstrator = DEMONSTRATOR_PLAN in policy.in_keys or PROPOSALS in policy.out_keys
+    coverage = coverage and PROPOSALS not in policy.out_keys
+    needs_demonstrator = DEMONSTRATOR_PLAN in policy.in_keys or PROPOSALS in policy.out_keys or coverage
     env = make_env(scenario, env_config, num_workers=workers, episode_seeds=_deal(todo, spare, workers), demonstrator=needs_demonstrator)
     # One step per worker per batch: the loop stops right after the last wanted episode, so a worker
     # resets at most once more than it needs (SPARE_SEEDS covers that).
     collector = Collector(env, policy, frames_per_batch=workers, total_frames=-1)
-    tracker = _EpisodeTracker(remaining=set(todo), duration=duration)
+    tracker = _EpisodeTracker(remaining=set(todo), duration=duration, coverage=coverage)
     progress = tqdm(total=len(todo), desc=f"{policy_name} / {scenario}", unit="ep")
     try:
         with path.open("a") as f:
@@ -178,6 +183,7 @@ class _EpisodeTracker:
     remaining: set[int]
     duration: float
     snapshots_left: int = SNAPSHOT_EPISODES
+    coverage: bool = False
     current: dict[int, _Episode] = field(default_factory=dict)
 
     def feed(self, worker: int, td: TensorDictBase) -> tuple[dict, _Episode] | None:
@@ -189,7 +195,7 @@ class _EpisodeTracker:
             self.current[worker] = _Episode(seed=seed, keep=keep)
             self.current[worker].traj.add(_info(td), is_reset=True)
         episode = self.current[worker]
-        _record_step(episode, td, episode.keep)
+        _record_step(episode, td, episode.keep, self.coverage)
         if not bool(td["next", "done"].reshape(-1)[0]):
             return None
         del self.current[worker]

@@ -59,7 +59,7 @@ def make(checkpoint: Path | None, **overrides) -> MeanFuserPolicy:
         policy.model.meanflow.config = policy.config.meanflow_config()  # the objective reads its own copy
         return policy
     policy = MeanFuserPolicy(MeanFuserConfig(device="cpu", **{**CPU_RECIPE, **overrides}))
-    policy.model.fit_prior(synthetic_plans())
+    policy.model.fit_on_plans(synthetic_plans())
     return policy
 
 

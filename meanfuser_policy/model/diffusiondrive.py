@@ -106,7 +106,7 @@ class DiffusionDriveModel(nn.Module):
         self.scheduler.set_timesteps(c.num_train_timesteps)  # the public code's setting: DDIM steps of one level
 
     @torch.no_grad()
-    def fit_anchors(self, plans: Tensor) -> Tensor:
+    def fit_on_plans(self, plans: Tensor) -> Tensor:
         """k-means anchors and the normalisation range from the training plans ``(N, 8, 3)``; returns labels."""
         check_plans(plans, "plans")
         xy = plans[..., :2]
@@ -150,7 +150,7 @@ class DiffusionDriveModel(nn.Module):
         self._check_fitted()
         check_plans(plans, "action")
         c = self.config
-        enc = self.encoder(image, state)
+        enc = self.encode_scene(image, state)
         batch = plans.shape[0]
         level = torch.randint(0, c.train_max_noise_level, (batch,), device=plans.device)
         points = self.denormalize(self._noised_anchors(batch, level).clamp(-1, 1))
@@ -170,15 +170,23 @@ class DiffusionDriveModel(nn.Module):
         c = self.config
         return np.round(np.arange(c.inference_steps) * c.inference_step_span / c.inference_steps)[::-1].astype(int).tolist()
 
+    def encode_scene(self, image: Tensor, state: Tensor) -> dict[str, Tensor]:
+        return self.encoder(image, state)
+
+    @torch.no_grad()
+    def plan_from_scene(self, enc: dict[str, Tensor], generator=None) -> dict[str, Tensor]:
+        """The planning head: truncated denoising of the anchors, then the best-scored mode."""
+        self._check_fitted()
+        batch, device = enc["ego_token"].shape[0], enc["ego_token"].device
+        z = self._noised_anchors(batch, torch.full((batch,), self.config.inference_noise_level), generator)
+        for k in self.inference_timesteps():
+            poses, scores = self.decode(self.denormalize(z.clamp(-1, 1)), torch.full((batch,), k, device=device), enc)[-1]
+            z = self.scheduler.step(model_output=self.normalize(poses[..., :2]), timestep=k, sample=z).prev_sample
+        best = scores.argmax(1)
+        return {"action": poses[torch.arange(batch), best], "proposals": poses, "weights": torch.sigmoid(scores)}
+
     @torch.no_grad()
     def plan(self, image: Tensor, state: Tensor, generator=None) -> dict[str, Tensor]:
         """``action (B, 8, 3)`` (the best-scored mode), ``proposals (B, A, 8, 3)``, ``weights (B, A)``."""
         self._check_fitted()
-        enc = self.encoder(image, state)
-        batch = image.shape[0]
-        z = self._noised_anchors(batch, torch.full((batch,), self.config.inference_noise_level), generator)
-        for k in self.inference_timesteps():
-            poses, scores = self.decode(self.denormalize(z.clamp(-1, 1)), torch.full((batch,), k, device=image.device), enc)[-1]
-            z = self.scheduler.step(model_output=self.normalize(poses[..., :2]), timestep=k, sample=z).prev_sample
-        best = scores.argmax(1)
-        return {"action": poses[torch.arange(batch), best], "proposals": poses, "weights": torch.sigmoid(scores)}
+        return self.plan_from_scene(self.encode_scene(image, state), generator)

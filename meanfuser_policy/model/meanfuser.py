@@ -58,7 +58,7 @@ class MeanFuserModel(nn.Module):
         return bool(self.codec.fitted) and bool(self.prior.fitted)
 
     @torch.no_grad()
-    def fit_prior(self, plans: Tensor) -> Tensor | None:
+    def fit_on_plans(self, plans: Tensor) -> Tensor | None:
         """Fit the codec statistics and the prior on the training plans ``(N, 8, 3)``; returns GMN labels."""
         self.codec.fit(plans)
         return self.prior.fit(plans, self.codec, seed=self.config.kmeans_seed)
@@ -105,13 +105,18 @@ class MeanFuserModel(nn.Module):
         return total, parts
 
     @torch.no_grad()
-    def plan(self, image: Tensor, state: Tensor, steps: int | None = None, generator=None) -> dict[str, Tensor]:
-        """``action (B, 8, 3)``, ``proposals (B, K, 8, 3)`` and the selector's ``weights (B, K)``."""
+    def plan_from_scene(self, enc: dict[str, Tensor], steps: int | None = None, generator=None) -> dict[str, Tensor]:
+        """The planning head: prior sample, ``steps`` head evaluations, selector, plan decoding."""
         self._check_fitted()
-        enc = self.encode_scene(image, state)
         proposals = self.sample_proposals(enc["scene_tokens"], steps, generator)
         plan, weights = self.selector(proposals, enc["context"])
         return {"action": self.codec.decode(plan), "proposals": self.codec.decode(proposals), "weights": weights}
+
+    @torch.no_grad()
+    def plan(self, image: Tensor, state: Tensor, steps: int | None = None, generator=None) -> dict[str, Tensor]:
+        """``action (B, 8, 3)``, ``proposals (B, K, 8, 3)`` and the selector's ``weights (B, K)``."""
+        self._check_fitted()
+        return self.plan_from_scene(self.encode_scene(image, state), steps, generator)
 
 
 __all__ = ["MeanFuserModel", "PLAN_STEPS"]

@@ -49,24 +49,27 @@ class TransFuserModel(nn.Module):
         self.register_buffer("xy_std", torch.ones(PLAN_STEPS, 2))
 
     @torch.no_grad()
-    def fit_plan_statistics(self, plans: Tensor) -> None:
+    def fit_on_plans(self, plans: Tensor) -> None:
         """Per-pose x, y mean and std of the training plans ``(N, 8, 3)`` (if ``normalize_targets``)."""
         check_plans(plans, "plans")
         if self.config.normalize_targets:
             self.xy_mean.copy_(plans[..., :2].mean(0))
             self.xy_std.copy_(plans[..., :2].std(0).clamp_min(1e-3))
 
-    def _regress(self, image: Tensor, state: Tensor) -> tuple[Tensor, dict[str, Tensor]]:
-        enc = self.encoder(image, state)
+    def encode_scene(self, image: Tensor, state: Tensor) -> dict[str, Tensor]:
+        return self.encoder(image, state)
+
+    def regress(self, enc: dict[str, Tensor]) -> Tensor:
+        """The plan ``(B, 8, 3)`` from the scene encoding: the planning head."""
         raw = rearrange(self.trajectory_head(enc["ego_token"]), "b (s c) -> b s c", c=POSE_DIM)
         xy = self.xy_mean + self.xy_std * raw[..., :2]
-        plan = torch.cat([xy, torch.tanh(raw[..., 2:]) * math.pi], dim=-1)
-        return plan, enc
+        return torch.cat([xy, torch.tanh(raw[..., 2:]) * math.pi], dim=-1)
 
     def compute_loss(self, image: Tensor, state: Tensor, plans: Tensor, semantic: Tensor | None) -> tuple[Tensor, dict[str, float]]:
         """Total loss and its parts for ``plans (B, 8, 3)`` and ``semantic (B, H, W)`` class indices."""
         check_plans(plans, "action")
-        plan, enc = self._regress(image, state)
+        enc = self.encode_scene(image, state)
+        plan = self.regress(enc)
         loss_traj = F.l1_loss(plan, plans)
         total = self.config.trajectory_loss_weight * loss_traj
         parts = {"loss_trajectory": loss_traj.item()}
@@ -74,6 +77,10 @@ class TransFuserModel(nn.Module):
         return total, parts
 
     @torch.no_grad()
+    def plan_from_scene(self, enc: dict[str, Tensor]) -> dict[str, Tensor]:
+        return {"action": self.regress(enc)}
+
+    @torch.no_grad()
     def plan(self, image: Tensor, state: Tensor) -> dict[str, Tensor]:
         """``action (B, 8, 3)``."""
-        return {"action": self._regress(image, state)[0]}
+        return self.plan_from_scene(self.encode_scene(image, state))

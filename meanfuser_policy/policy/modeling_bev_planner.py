@@ -1,8 +1,12 @@
 """``BevPlannerPolicy``: the LeRobot policy shell every planner of this package shares.
 
-Subclasses (``MeanFuserPolicy``, ``TransFuserPolicy``, ...) build ``self.model``, an ``nn.Module`` with
-``compute_loss(image, state, plans, semantic) -> (loss, parts)`` and ``plan(image, state) -> dict`` holding
-``action (B, 8, 3)`` and, for generative planners, ``proposals (B, K, 8, 3)`` and ``weights (B, K)``.
+Subclasses (``MeanFuserPolicy``, ``TransFuserPolicy``, ...) give ``build_model()``: an ``nn.Module`` with
+``fit_on_plans(plans (N, 8, 3))`` (statistics of the training plans: MeanFuser's codec and prior,
+TransFuser's target scale, DiffusionDrive's anchors; fitted here when ``lerobot-train`` passes the
+dataset's metadata, then saved as buffers), ``compute_loss(image, state, plans, semantic) -> (loss, parts)``,
+``encode_scene(image, state) -> enc``, ``plan_from_scene(enc) -> dict`` (the planning head) and
+``plan(image, state) -> dict`` holding ``action (B, 8, 3)`` and, for generative planners,
+``proposals (B, K, 8, 3)`` and ``weights (B, K)``.
 
 Batches arrive preprocessed by the planner's processor (LeRobot's default pipeline):
 ``observation.images.bev`` ``(B, 3, H, W)`` and ``observation.state`` ``(B, 7)`` normalised, ``action``
@@ -16,6 +20,7 @@ frames before it, as in training.
 
 from __future__ import annotations
 
+import logging
 from collections import deque
 from pathlib import Path
 
@@ -29,6 +34,8 @@ from torch import Tensor, nn
 from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, OBS_STATE
 from meanfuser_policy.model.codec import PLAN_STEPS, POSE_DIM
 from meanfuser_policy.policy.configuration_bev_planner import BevPlannerConfig
+
+logger = logging.getLogger(__name__)
 
 
 def dataset_plans(root: str | Path, key: str = "action") -> Tensor:
@@ -59,7 +66,15 @@ class BevPlannerPolicy(PreTrainedPolicy):
     def __init__(self, config: BevPlannerConfig, dataset_stats=None, dataset_meta=None, **kwargs) -> None:
         super().__init__(config)
         config.validate_features()
+        self.model = self.build_model()
         self.reset()
+        if dataset_meta is not None and getattr(dataset_meta, "root", None) is not None:
+            plans = dataset_plans(dataset_meta.root)
+            self.model.fit_on_plans(plans)
+            logger.info("%s: fitted on the %d plans of %s", self.name, len(plans), dataset_meta.root)
+
+    def build_model(self) -> nn.Module:
+        raise NotImplementedError(f"{type(self).__name__}: a planner policy builds its model in build_model()")
 
     def encoder_image_shape(self) -> tuple[int, int, int]:
         """``(3 n, H, W)``: the encoder sees the ``n`` BEV frames stacked as channels."""

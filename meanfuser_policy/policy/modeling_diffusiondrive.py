@@ -7,13 +7,9 @@ The anchors are fitted on the training dataset's plans when ``lerobot-train`` bu
 
 from __future__ import annotations
 
-import logging
-
 from meanfuser_policy.model.diffusiondrive import DiffusionDriveModel
 from meanfuser_policy.policy.configuration_diffusiondrive import DiffusionDriveConfig
-from meanfuser_policy.policy.modeling_bev_planner import BevPlannerPolicy, dataset_plans
-
-logger = logging.getLogger(__name__)
+from meanfuser_policy.policy.modeling_bev_planner import BevPlannerPolicy
 
 
 class DiffusionDrivePolicy(BevPlannerPolicy):
@@ -21,10 +17,5 @@ class DiffusionDrivePolicy(BevPlannerPolicy):
     name = "diffusiondrive"
     writes_proposals = True
 
-    def __init__(self, config: DiffusionDriveConfig, dataset_stats=None, dataset_meta=None, **kwargs) -> None:
-        super().__init__(config)
-        self.model = DiffusionDriveModel(config, self.encoder_image_shape(), self.state_dim())
-        if dataset_meta is not None and getattr(dataset_meta, "root", None) is not None:
-            plans = dataset_plans(dataset_meta.root)
-            self.model.fit_anchors(plans)
-            logger.info("DiffusionDrive: fitted %d anchors on %d plans of %s", config.num_anchors, len(plans), dataset_meta.root)
+    def build_model(self) -> DiffusionDriveModel:
+        return DiffusionDriveModel(self.config, self.encoder_image_shape(), self.state_dim())

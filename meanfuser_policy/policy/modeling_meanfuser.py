@@ -10,13 +10,9 @@ dataset's parquet files. They are buffers, so ``save_pretrained`` stores them an
 
 from __future__ import annotations
 
-import logging
-
 from meanfuser_policy.model.meanfuser import MeanFuserModel
 from meanfuser_policy.policy.configuration_meanfuser import MeanFuserConfig
-from meanfuser_policy.policy.modeling_bev_planner import BevPlannerPolicy, dataset_plans
-
-logger = logging.getLogger(__name__)
+from meanfuser_policy.policy.modeling_bev_planner import BevPlannerPolicy
 
 
 class MeanFuserPolicy(BevPlannerPolicy):
@@ -24,10 +20,5 @@ class MeanFuserPolicy(BevPlannerPolicy):
     name = "meanfuser"
     writes_proposals = True
 
-    def __init__(self, config: MeanFuserConfig, dataset_stats=None, dataset_meta=None, **kwargs) -> None:
-        super().__init__(config)
-        self.model = MeanFuserModel(config, self.encoder_image_shape(), self.state_dim())
-        if dataset_meta is not None and getattr(dataset_meta, "root", None) is not None:
-            plans = dataset_plans(dataset_meta.root)
-            self.model.fit_prior(plans)
-            logger.info("MeanFuser: fitted the codec and the %s prior on %d plans of %s", config.prior, len(plans), dataset_meta.root)
+    def build_model(self) -> MeanFuserModel:
+        return MeanFuserModel(self.config, self.encoder_image_shape(), self.state_dim())
