@@ -46,6 +46,20 @@ def test_proposal_metrics_are_reported_for_policies_with_proposals(tmp_path):
     assert 0.0 <= summary["share_min_l2_above_0.5m"] <= 1.0
 
 
+def test_coverage_of_a_single_plan_planner_counts_its_plan_as_its_one_proposal(tmp_path):
+    from meanfuser_policy.eval.run import evaluate_scenario
+
+    seeds = split_seeds("test", 0, 1)
+    env_config = {"duration": 1}
+    rows = evaluate_scenario("constant_velocity", "highway", seeds, split_seeds("test", 1, 2), tmp_path / "plain", env_config=env_config)
+    assert "min_l2_per_step" not in rows[0]  # no proposals, no coverage asked: the demonstrator is not run
+    rows = evaluate_scenario("constant_velocity", "highway", seeds, split_seeds("test", 1, 2), tmp_path / "cov", env_config=env_config,
+                             coverage=True)
+    assert rows[0]["mean_diversity"] == 0.0  # one plan has no diversity
+    assert len(rows[0]["min_l2_per_step"]) == 2  # one per plan: 1 s at 2 Hz
+    assert all(x >= 0.0 for x in rows[0]["min_l2_per_step"])
+
+
 def test_summary_intervals_respect_score_bounds_and_rates_use_wilson():
     from meanfuser_policy.eval.summary import summarize
 

@@ -10,7 +10,10 @@
 3. evaluate: ``--episodes`` test episodes per scenario into ``reports/benchmark/eval/<cell>`` (finished
    episodes are kept and skipped on rerun);
 4. record: one line per finished cell in ``reports/benchmark/results.jsonl``, written at once; a cell
-   already there is skipped.
+   already there is skipped;
+5. report: ``reports/benchmark.md`` is rewritten after every cell (:mod:`meanfuser_policy.benchmark.report`);
+   once every cell is done, the speed rows (:mod:`meanfuser_policy.benchmark.speed`, skipped when
+   ``speed_cpu.json`` exists) and the GMN component figures of the MeanFuser cell are added.
 
 Run nothing else on the machine meanwhile: two CPU-bound jobs on 2 cores slow each other several-fold.
 """
@@ -29,11 +32,13 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from meanfuser_policy.benchmark import report, speed
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY, Cell, cell
 from meanfuser_policy.data.splits import split_seeds
 from meanfuser_policy.eval.run import SPARE_SEEDS, evaluate_scenario
 from meanfuser_policy.eval.select_checkpoint import select
 from meanfuser_policy.eval.summary import summarize, write_summary
+from meanfuser_policy.model import gmn_report
 
 logger = logging.getLogger(__name__)
 
@@ -129,6 +134,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--runs", type=Path, default=Path("outputs/benchmark"))
     p.add_argument("--eval-root", type=Path, default=Path("reports/benchmark/eval"))
     p.add_argument("--results", type=Path, default=Path("reports/benchmark/results.jsonl"))
+    p.add_argument("--val-data", type=Path, default=Path("data/demos_val"), help="frames of the GMN component figures")
+    p.add_argument("--reference", type=Path, default=Path("reports/eval"), help="the reference rows (recipes/eval_reference.sh)")
+    p.add_argument("--report", type=Path, default=Path("reports/benchmark.md"))
     p.add_argument("--scenarios", nargs="+", default=["highway", "merge"])
     p.add_argument("--steps", type=int, default=BUDGET["steps"])
     p.add_argument("--batch-size", type=int, default=BUDGET["batch_size"])
@@ -145,6 +153,26 @@ def main(argv: list[str] | None = None) -> None:
         with args.results.open("a") as f:
             f.write(json.dumps(record) + "\n")
         logger.info("%s: done (%s)", c.name, ", ".join(f"{s} ep. PDMS {r['episode_pdms']['mean']:.3f}" for s, r in record["scenarios"].items()))
+        write_report(args)
+    done = finished_cells(args.results)
+    if all(c.name in done for c in todo):
+        finish(args, done)
+
+
+def write_report(args: argparse.Namespace) -> None:
+    report.write_report(args.results, args.reference, args.eval_root.parent, args.report)
+    logger.info("report: %s", args.report)
+
+
+def finish(args: argparse.Namespace, done: set[str]) -> None:
+    """The stages that need every cell's run (or none): speed rows, GMN figures, the report."""
+    bench = args.eval_root.parent
+    if not (bench / "speed_cpu.json").exists():
+        speed.main(["--out", str(bench / "speed_cpu.json")])
+    figures = bench / "multimodality"
+    if "meanfuser" in done and not (figures / "gmn_proposals.png").exists():
+        gmn_report.main(["--checkpoint", str(args.runs / "meanfuser" / "best"), "--dataset", str(args.val_data), "--out", str(figures)])
+    write_report(args)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,58 @@
+"""The benchmark report reads every number from the results and judges issue 5's bars from them."""
+
+import json
+
+from meanfuser_policy.benchmark import report
+
+
+def summary(pdms: float, collision: float = 0.0, coverage_05: float = 0.5, diversity: float = 0.8) -> dict:
+    stat = lambda m: {"mean": m, "low": m - 0.01, "high": m + 0.01}  # noqa: E731
+    s = {"episodes": 100, "episode_pdms": stat(pdms), "mean_pdms": stat(pdms), "collision": stat(collision),
+         "off_road": stat(0.0), "mean_speed": stat(20.0), "mean_diversity": stat(diversity), "mean_m_dp": stat(diversity * pdms),
+         "share_min_l2_above_0.2m": 0.9, "share_min_l2_above_0.5m": coverage_05, "scenes_all_proposals_off_road": 0}
+    for key in ("mean_nc", "mean_dac", "mean_ttc", "mean_c", "mean_ep", "mean_epdms"):
+        s[key] = stat(0.99)
+    return s
+
+
+def write_results(path, cells: dict[str, dict]) -> None:
+    path.write_text("".join(json.dumps({"cell": name, "scenarios": {"highway": s, "merge": s}}) + "\n" for name, s in cells.items()))
+
+
+def test_report_tables_and_bars_come_from_the_results(tmp_path):
+    bench = tmp_path / "benchmark"
+    bench.mkdir()
+    write_results(bench / "results.jsonl", {
+        "meanfuser": summary(0.94, 0.05, coverage_05=0.70),
+        "transfuser": summary(0.95, 0.02, diversity=0.0),  # beats MeanFuser: the bar must say so
+        "m3_gmn_average": summary(0.80, 0.20),
+        "m0_gaussian_classifier": summary(0.90, coverage_05=0.60),  # the Gaussian covers better here
+        "m1_gmn_classifier": summary(0.91, coverage_05=0.75),
+    })
+    (bench / "speed_cpu.json").write_text(json.dumps({"meta": {}, "rows": [
+        {"method": "meanfuser", "head_b1_ms": 2.0, "head_b1_ratio": 1.0},
+        {"method": "diffusiondrive", "head_b1_ms": 12.0, "head_b1_ratio": 6.0},
+        {"method": "flow_matching_n10", "head_b1_ms": 6.0, "head_b1_ratio": 3.0}]}))
+    (bench / "speed_cpu.md").write_text("speed table\n")
+    (bench / "discussion.md").write_text("Hand-written reading.\n")
+    ref = tmp_path / "eval" / "reference"
+    ref.mkdir(parents=True)
+    (ref / "summary.json").write_text(json.dumps({"scenarios": {"highway": summary(0.984), "merge": summary(0.983)}}))
+    text = report.write_report(bench / "results.jsonl", tmp_path / "eval", bench, tmp_path / "benchmark.md")
+
+    assert "| reference planner | 0.984 [0.974, 0.994]" in text
+    assert "| TransFuser-style (MLP regression) | 0.950 [0.940, 0.960]" in text
+    assert "| DiffusionDrive-style (20 anchors, 2 DDIM steps) | not run yet |" in text
+    assert "fails: transfuser higher" in text
+    assert "DiffusionDrive-style head, batch 1, CPU | 6.00x | holds |" in text
+    assert "10-step flow matching head, batch 1, CPU | 3.00x | fails |" in text
+    assert "| M3 below M2, highway | M2 0.940, M3 0.800 | holds |" in text
+    assert "| GMN covers at least as well as the standard Gaussian (share min-L2 > 0.5 m, M1 vs M0), merge | GMN 75.0 %, Gaussian 60.0 % | fails |" in text
+    assert "Hand-written reading." in text
+    assert (bench / "figures" / "episode_pdms.png").stat().st_size > 0
+    assert (bench / "figures" / "speed_quality.png").stat().st_size > 0
+
+
+def test_report_without_any_cell_still_renders(tmp_path):
+    text = report.write_report(tmp_path / "none.jsonl", tmp_path / "eval", tmp_path, tmp_path / "benchmark.md")
+    assert "Cells finished: 0 of" in text and "| open |" in text
