@@ -15,7 +15,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import torch
-from einops import rearrange
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 
@@ -23,7 +22,7 @@ from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, OBS_STATE
 from meanfuser_policy.eval.policies import ACTION
 from meanfuser_policy.model.codec import PLAN_STEPS, POSE_DIM
 from meanfuser_policy.policy.history import IS_INIT, EnvHistory, episode_starts
-from meanfuser_policy.policy.tensordict_module import check_observation, load_lerobot_policy
+from meanfuser_policy.policy.tensordict_module import env_observation, load_lerobot_policy
 
 
 class LeRobotActor(TensorDictModuleBase):
@@ -49,11 +48,7 @@ class LeRobotActor(TensorDictModuleBase):
 
     @torch.no_grad()
     def forward(self, td: TensorDictBase) -> TensorDictBase:
-        image, state = td.get(OBS_BEV), td.get(OBS_STATE)
-        check_observation(OBS_STATE, state)
-        batch_shape = state.shape[:-1]
-        image = rearrange(image.reshape(-1, *image.shape[-3:]), "b h w c -> b c h w").float() / 255.0
-        state = state.reshape(-1, state.shape[-1]).float()
+        image, state, batch_shape = env_observation(td)
         start = episode_starts(td, type(self).__name__, self.frames) if self.frames > 1 else torch.ones(len(state), dtype=torch.bool)
         batch = self.preprocessor({OBS_BEV: self._images(image, start), OBS_STATE: self._states(state, start)})
         chunk = self.policy.predict_action_chunk(batch)  # (B, n_action_steps, 24), normalised

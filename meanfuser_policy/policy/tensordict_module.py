@@ -42,6 +42,18 @@ def check_observation(key: str, value: torch.Tensor) -> None:
         raise ValueError(f"observation {key!r}: expected finite values, got {value[tuple(bad)].item()} at index {tuple(bad)}")
 
 
+def env_observation(td: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Size]:
+    """The env's BEV images ``(..., H, W, 3)`` uint8 and ego states ``(..., 7)`` as a policy batch:
+    images ``(B, 3, H, W)`` in [0, 1], states ``(B, 7)`` float, and the batch shape ``...`` to restore.
+    Raises ``ValueError`` naming the key for a NaN state or a wrongly shaped image."""
+    image, state = td.get(OBS_BEV), td.get(OBS_STATE)
+    check_observation(OBS_STATE, state)
+    if image.shape[-1] != 3 or image.ndim < 3:
+        raise ValueError(f"observation {OBS_BEV!r}: expected (..., H, W, 3), got {tuple(image.shape)}")
+    image = rearrange(image.reshape(-1, *image.shape[-3:]), "b h w c -> b c h w").float() / 255.0
+    return image, state.reshape(-1, state.shape[-1]).float(), state.shape[:-1]
+
+
 def load_lerobot_policy(path: str | Path, device: str = "cpu", overrides: dict | None = None):
     """``(policy, preprocessor, postprocessor)`` of a ``save_pretrained`` directory; the policy class
     follows the ``type`` of its ``config.json``, as in LeRobot. ``overrides`` replace config fields
@@ -97,14 +109,8 @@ class PlannerActor(TensorDictModuleBase):
 
     @torch.no_grad()
     def forward(self, td: TensorDictBase) -> TensorDictBase:
-        image, state = td.get(OBS_BEV), td.get(OBS_STATE)
-        check_observation(OBS_STATE, state)
-        if image.shape[-1] != 3 or image.ndim < 3:
-            raise ValueError(f"observation {OBS_BEV!r}: expected (..., H, W, 3), got {tuple(image.shape)}")
-        batch_shape = state.shape[:-1]
-        image = rearrange(image.reshape(-1, *image.shape[-3:]), "b h w c -> b c h w").float() / 255.0
-        image = self._with_history(image, td)
-        batch = self.preprocessor({OBS_BEV: image, OBS_STATE: state.reshape(-1, state.shape[-1]).float()})
+        image, state, batch_shape = env_observation(td)
+        batch = self.preprocessor({OBS_BEV: self._with_history(image, td), OBS_STATE: state})
         out = self.policy.plan(batch)
         names = {ACTION: "action", PROPOSALS: "proposals", WEIGHTS: "weights"}
         for key in self.out_keys:
