@@ -20,6 +20,7 @@ LeRobot's ``diffusion`` trained on our data) -> :class:`~meanfuser_policy.policy
 from __future__ import annotations
 
 import importlib.metadata
+import hashlib
 import json
 import logging
 from collections.abc import Callable
@@ -109,6 +110,20 @@ def load_checkpoint(location: str | Path, **kwargs) -> TensorDictModuleBase:
     from meanfuser_policy.policy.lerobot_actor import LeRobotActor
 
     return LeRobotActor.from_pretrained(path, **kwargs)
+
+
+def policy_fingerprint(name: str) -> dict:
+    """What identifies a policy's results: its name and, for a checkpoint, the SHA-256 of its weights
+    (two paths to the same weights match; a retrained checkpoint at the same path does not)."""
+    _load_entry_points()
+    if name in _FACTORIES:
+        return {"policy": name}
+    location = _CHECKPOINTS.get(name, name)
+    try:
+        weights = resolve_checkpoint(location) / "model.safetensors"
+    except FileNotFoundError:
+        return {"policy": name}
+    return {"policy": name, "weights_sha256": hashlib.sha256(weights.read_bytes()).hexdigest()}
 
 
 def make_policy(name: str, **kwargs) -> TensorDictModuleBase:

@@ -60,6 +60,19 @@ def test_coverage_of_a_single_plan_planner_counts_its_plan_as_its_one_proposal(t
     assert all(x >= 0.0 for x in rows[0]["min_l2_per_step"])
 
 
+def test_finished_rows_are_reused_only_for_the_same_policy_and_settings(tmp_path):
+    from meanfuser_policy.eval.run import evaluate_scenario
+
+    seeds, spare = split_seeds("test", 0, 1), split_seeds("test", 1, 2)
+    evaluate_scenario("constant_velocity", "highway", seeds, spare, tmp_path, env_config={"duration": 1})
+    with pytest.raises(ValueError, match="'constant_velocity'.*not 'reference'"):
+        evaluate_scenario("reference", "highway", seeds, spare, tmp_path, env_config={"duration": 1})
+    with pytest.raises(ValueError, match="coverage = False"):
+        evaluate_scenario("constant_velocity", "highway", seeds, spare, tmp_path, env_config={"duration": 1}, coverage=True)
+    rows = evaluate_scenario("constant_velocity", "highway", seeds, spare, tmp_path, env_config={"duration": 1})
+    assert len(rows) == 1  # same policy and settings: the row is reused, nothing reruns
+
+
 def test_summary_intervals_respect_score_bounds_and_rates_use_wilson():
     from meanfuser_policy.eval.summary import summarize
 

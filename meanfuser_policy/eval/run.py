@@ -126,6 +126,25 @@ def _read_rows(path: Path) -> list[dict]:
     return rows
 
 
+def _check_stamp(path: Path, stamp: dict, rows: list[dict]) -> None:
+    """Finished rows are reused only for the same policy and settings: ``<scenario>.stamp.json`` records
+    them (the weights' hash for a checkpoint, else its name; overrides; coverage; env config). Rows
+    without a stamp (written before stamps existed) are adopted."""
+    if path.exists() and rows:
+        old = json.loads(path.read_text())
+        same_weights = old.get("weights_sha256") == stamp.get("weights_sha256") if "weights_sha256" in old and "weights_sha256" in stamp \
+            else old.get("policy") == stamp.get("policy")
+        if not same_weights:
+            raise ValueError(f"{path.parent}: its {len(rows)} finished rows are of {old.get('policy')!r} (weights "
+                             f"{old.get('weights_sha256', '-')[:12]}), not {stamp['policy']!r} (weights {stamp.get('weights_sha256', '-')[:12]}); "
+                             "use another output directory or remove the old rows")
+        for key in ("overrides", "coverage", "env_config"):
+            if old.get(key) != stamp[key]:
+                raise ValueError(f"{path.parent}: its finished rows were run with {key} = {old.get(key)!r}, this run asks for "
+                                 f"{stamp[key]!r}; use another output directory or remove the old rows")
+    path.write_text(json.dumps(stamp, indent=2))
+
+
 def evaluate_scenario(
     policy_name: str, scenario: str, seeds: list[int], spare: list[int], out: Path, workers: int = 1,
     env_config: dict | None = None, overrides: dict | None = None, coverage: bool = False,
@@ -136,6 +155,8 @@ def evaluate_scenario(
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{scenario}.jsonl"
     rows = _read_rows(path)
+    _check_stamp(out / f"{scenario}.stamp.json", {
+        **registry.policy_fingerprint(policy_name), "overrides": overrides or {}, "coverage": coverage, "env_config": env_config or {}}, rows)
     todo = [s for s in seeds if s not in {r["seed"] for r in rows}]
     if not todo:
         return rows
