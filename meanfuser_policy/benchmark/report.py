@@ -227,6 +227,8 @@ def setup_section(results: dict[str, dict]) -> list[str]:
         "would narrow the intervals below (a 100-episode collision rate is known to +-5 points).",
         "- Speed rows are measured on the same machine in one process (`meanfuser_policy/benchmark/speed.py`), networks built "
         "from the cells' configs.",
+        "- Checkpoints chosen on the validation seeds (step): " + (", ".join(
+            f"{name} {r.get('checkpoint', '-')}" for name, r in results.items()) or "none yet") + ".",
     ]
 
 
