@@ -56,3 +56,12 @@ def test_report_tables_and_bars_come_from_the_results(tmp_path):
 def test_report_without_any_cell_still_renders(tmp_path):
     text = report.write_report(tmp_path / "none.jsonl", tmp_path / "eval", tmp_path, tmp_path / "benchmark.md")
     assert "Cells finished: 0 of" in text and "| open |" in text
+
+
+def test_paired_difference_matches_seeds_both_cells_drove(tmp_path):
+    for name, values in (("a", {1: 0.9, 2: 0.8, 3: 0.7}), ("b", {1: 0.8, 2: 0.7, 4: 0.1})):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "merge.jsonl").write_text("".join(json.dumps({"seed": s, "episode_pdms": v}) + "\n" for s, v in values.items()))
+    mean, low, high, n = report.paired_difference(tmp_path, "a", "b", "merge")
+    assert n == 2 and abs(mean - 0.1) < 1e-9 and abs(high - low) < 1e-9  # seeds 1 and 2 only, both +0.1
+    assert report.paired_difference(tmp_path, "a", "missing", "merge") is None

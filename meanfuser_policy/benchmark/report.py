@@ -19,8 +19,11 @@ import json
 import logging
 from pathlib import Path
 
+import numpy as np
+
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY
 from meanfuser_policy.benchmark.report_plots import plot_pdms, plot_speed_quality, plot_sweep
+from meanfuser_policy.eval.summary import mean_interval
 
 logger = logging.getLogger(__name__)
 
@@ -161,7 +164,21 @@ def speed_section(root: Path) -> list[str]:
     return lines
 
 
-def bars(rows: dict[str, dict], speed: dict | None) -> list[str]:
+def paired_difference(eval_root: Path, a: str, b: str, scenario: str) -> tuple[float, float, float, int] | None:
+    """Mean episode-PDMS difference ``a - b`` over the test seeds both cells drove, with its 95 % interval."""
+    def load(name: str) -> dict[int, float]:
+        f = eval_root / name / f"{scenario}.jsonl"
+        return {} if not f.exists() else {r["seed"]: r["episode_pdms"] for r in map(json.loads, f.read_text().splitlines())}
+
+    x, y = load(a), load(b)
+    seeds = sorted(set(x) & set(y))
+    if len(seeds) < 2:
+        return None
+    mean, low, high = mean_interval(np.array([x[s] - y[s] for s in seeds]))
+    return mean, low, high, len(seeds)
+
+
+def bars(rows: dict[str, dict], speed: dict | None, eval_root: Path) -> list[str]:
     """Issue 5's bars, judged from the measured rows (or "open" where a row is missing)."""
     lines = ["| bar | measured | verdict |", "|---|---|---|"]
     mf = rows.get("meanfuser")
@@ -176,6 +193,13 @@ def bars(rows: dict[str, dict], speed: dict | None) -> list[str]:
         missing = [n for n in learned if n not in rows]
         text = f"MeanFuser {m:.3f}; best other " + (f"{max(done.values()):.3f} ({max(done, key=done.get)})" if done else "-")
         verdict = "fails: " + ", ".join(beaten) + " higher" if beaten else ("holds" if not missing else f"holds so far ({len(missing)} rows open)")
+        if done:
+            best = max(done, key=done.get)
+            diff = paired_difference(eval_root, "meanfuser", best, sc)
+            if diff:
+                text += f"; paired over {diff[3]} seeds, MeanFuser - {best} = {diff[0]:+.3f} [{diff[1]:+.3f}, {diff[2]:+.3f}]"
+                if beaten and diff[2] > 0:
+                    verdict += " (the paired interval includes 0: a tie within this evaluation's resolution)"
         lines.append(f"| MeanFuser ep. PDMS >= every learned baseline, {sc} | {text} | {verdict} |")
     if speed:
         by = {r["method"]: r for r in speed["rows"]}
@@ -246,7 +270,7 @@ def write_report(results_path: Path, reference_root: Path, bench_root: Path, out
     text = ["# Benchmark: MeanFuser against its baselines and ablations on highway-env (issue 5)", "",
             "Reproduce: `bash recipes/benchmark.sh` (resumable; `python -m meanfuser_policy.benchmark.runner --cells ...` for "
             "single cells). This file is written by `python -m meanfuser_policy.benchmark.report` from the measured rows.", "",
-            "## Setup", "", *setup_section(results), "", "## Bars (issue 5)", "", *bars(rows, speed), "",
+            "## Setup", "", *setup_section(results), "", "## Bars (issue 5)", "", *bars(rows, speed, results_path.parent / "eval"), "",
             "## Main table (test seeds, 100 episodes per scenario)", "",
             "ep. PDMS counts every 4 s window a full-length episode would have (a crash scores 0 for the rest); PDMS, EPDMS, NC, "
             "DAC, TTC, C (comfort) and EP are window means of the episodes as driven. Intervals: 95 %.", ""]
