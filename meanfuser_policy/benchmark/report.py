@@ -22,12 +22,11 @@ from pathlib import Path
 import numpy as np
 
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY
-from meanfuser_policy.benchmark.report_plots import plot_pdms, plot_speed_quality, plot_sweep
+from meanfuser_policy.benchmark.report_plots import SCENARIOS, plot_pdms, plot_speed_quality, plot_sweep
 from meanfuser_policy.eval.summary import mean_interval
 
 logger = logging.getLogger(__name__)
 
-SCENARIOS = ("highway", "merge")
 REFERENCE_ROWS = {"reference": "reference planner", "demonstrator": "demonstrator (recorded expert)", "constant_velocity": "constant velocity"}
 LABELS = {
     "meanfuser": "MeanFuser (GMN + MeanFlow N=1 + ARM) = M2",
@@ -257,8 +256,8 @@ def setup_section(results: dict[str, dict]) -> list[str]:
 
 
 def write_report(results_path: Path, reference_root: Path, bench_root: Path, out: Path) -> str:
-    rows = {**read_reference(reference_root), **read_results(results_path)}
     results = read_results(results_path)
+    rows = {**read_reference(reference_root), **results}
     speed_file = bench_root / "speed_cpu.json"
     speed = json.loads(speed_file.read_text()) if speed_file.exists() else None
     names = ["reference", "demonstrator", "constant_velocity", *[c.name for c in CELLS if "main" in c.groups]]

@@ -68,17 +68,13 @@ def _cell_fields(c: Cell) -> tuple[Cell, dict]:
 
 
 def _bev_planner(c: Cell, device: str) -> Timed:
-    from meanfuser_policy.policy.configuration_diffusiondrive import DiffusionDriveConfig
-    from meanfuser_policy.policy.configuration_meanfuser import MeanFuserConfig
-    from meanfuser_policy.policy.configuration_transfuser import TransFuserConfig
-    from meanfuser_policy.policy.modeling_diffusiondrive import DiffusionDrivePolicy
-    from meanfuser_policy.policy.modeling_meanfuser import MeanFuserPolicy
-    from meanfuser_policy.policy.modeling_transfuser import TransFuserPolicy
+    from lerobot.configs import PreTrainedConfig
+    from lerobot.policies.factory import get_policy_class
 
-    classes = {"meanfuser": (MeanFuserConfig, MeanFuserPolicy), "transfuser": (TransFuserConfig, TransFuserPolicy),
-               "diffusiondrive": (DiffusionDriveConfig, DiffusionDrivePolicy)}
+    import lerobot_policy_meanfuser  # noqa: F401  (registers this package's policy types)
+
     trained, fields = _cell_fields(c)
-    config_class, policy_class = classes[trained.policy_type]
+    config_class, policy_class = PreTrainedConfig.get_choice_class(trained.policy_type), get_policy_class(trained.policy_type)
     torch.manual_seed(0)
     policy = policy_class(config_class(device=device, **fields))
     policy.model.fit_on_plans(synthetic_plans())
