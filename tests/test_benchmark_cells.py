@@ -43,3 +43,13 @@ def test_finished_cells_are_read_back(tmp_path):
     assert finished_cells(path) == set()
     path.write_text('{"cell": "meanfuser"}\n{"cell": "transfuser"}\n')
     assert finished_cells(path) == {"meanfuser", "transfuser"}
+
+
+def test_every_cell_is_labelled_and_its_proposal_count_is_what_its_config_samples():
+    by_name = {c.name: c for c in CELLS}
+    for c in CELLS:
+        assert c.label, c.name
+        source = by_name[c.run_name]
+        config = PreTrainedConfig.get_choice_class(source.policy_type)(**{**(SHARED_POLICY if c.shared else {}), **source.policy})
+        sampled = getattr(config, "num_proposals", getattr(config, "num_anchors", 1))
+        assert c.proposals == sampled, c.name

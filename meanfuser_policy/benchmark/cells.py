@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from meanfuser_policy.policy.configuration_meanfuser import MeanFuserConfig
+
 BUDGET = {"steps": 5000, "batch_size": 32}
 """The 2-core CPU budget (recipes/train_meanfuser.sh): about 30-60 minutes per training run."""
 SHARED_POLICY = {
@@ -29,6 +31,7 @@ class Cell:
 
     Args:
         name: the row's name and its directory under ``outputs/benchmark`` / ``reports/benchmark/eval``.
+        label: the row's name in the report's tables and figures.
         policy_type: the LeRobot policy type trained.
         policy: ``--policy.<field>=<value>`` for ``lerobot-train`` (on top of :data:`SHARED_POLICY`).
         seed: the training seed.
@@ -37,9 +40,12 @@ class Cell:
         groups: the report tables the row appears in.
         shared: the cell is one of this package's planners and trains with :data:`SHARED_POLICY`; an
             external peer (LeRobot's diffusion policy) keeps its own defaults except ``policy``.
+        num_proposals: plans per scene for a method without MeanFuser's ``num_proposals`` field
+            (None: that field, as trained).
     """
 
     name: str
+    label: str = ""
     policy_type: str = "meanfuser"
     policy: dict = field(default_factory=dict)
     seed: int = SEED
@@ -47,6 +53,14 @@ class Cell:
     eval_overrides: dict = field(default_factory=dict)
     groups: tuple[str, ...] = ()
     shared: bool = True
+    num_proposals: int | None = None
+
+    @property
+    def proposals(self) -> int:
+        """How many plans the method proposes per scene (the coverage tables' "proposals" column)."""
+        if self.num_proposals is not None:
+            return self.num_proposals
+        return self.policy.get("num_proposals", MeanFuserConfig.num_proposals)
 
     @property
     def run_name(self) -> str:
@@ -54,31 +68,38 @@ class Cell:
         return self.trained_by or self.name
 
 
-def _meanfuser(name: str, groups: tuple[str, ...], seed: int = SEED, **fields) -> Cell:
-    return Cell(name, "meanfuser", {**MEANFUSER_CPU, **fields}, seed=seed, groups=groups)
+def _meanfuser(name: str, label: str, groups: tuple[str, ...], seed: int = SEED, **fields) -> Cell:
+    return Cell(name, label, "meanfuser", {**MEANFUSER_CPU, **fields}, seed=seed, groups=groups)
 
 
 CELLS: tuple[Cell, ...] = (
-    _meanfuser("meanfuser", ("main", "modules", "components", "multimodality", "seeds")),
-    _meanfuser("meanfuser_seed2", ("seeds",), seed=SEED + 1),
-    Cell("transfuser", "transfuser", {"head_ffn_dim": 512}, groups=("main", "modules")),
-    Cell("diffusiondrive", "diffusiondrive", {"decoder_ffn_dim": 256}, groups=("main", "modules", "seeds")),
-    Cell("diffusiondrive_seed2", "diffusiondrive", {"decoder_ffn_dim": 256}, seed=SEED + 1, groups=("seeds",)),
-    _meanfuser("flow_matching_n1", ("main", "steps"), prob_r_eq_t=1.0, sampler_mean_velocity=False),
-    *(Cell(f"flow_matching_n{n}", trained_by="flow_matching_n1", eval_overrides={"num_inference_steps": n}, groups=("main", "steps"))
+    _meanfuser("meanfuser", "MeanFuser (GMN + MeanFlow N=1 + ARM) = M2", ("main", "modules", "components", "multimodality", "seeds")),
+    _meanfuser("meanfuser_seed2", "MeanFuser, training seed 2", ("seeds",), seed=SEED + 1),
+    Cell("transfuser", "TransFuser-style (MLP regression)", "transfuser", {"head_ffn_dim": 512}, groups=("main", "modules"),
+         num_proposals=1),
+    Cell("diffusiondrive", "DiffusionDrive-style (20 anchors, 2 DDIM steps)", "diffusiondrive", {"decoder_ffn_dim": 256},
+         groups=("main", "modules", "seeds"), num_proposals=20),
+    Cell("diffusiondrive_seed2", "DiffusionDrive-style, training seed 2", "diffusiondrive", {"decoder_ffn_dim": 256},
+         seed=SEED + 1, groups=("seeds",), num_proposals=20),
+    _meanfuser("flow_matching_n1", "flow matching (r = t), Euler N=1", ("main", "steps"), prob_r_eq_t=1.0,
+               sampler_mean_velocity=False),
+    *(Cell(f"flow_matching_n{n}", f"flow matching, N={n}" + (" (GoalFlow-like)" if n == 10 else ""), trained_by="flow_matching_n1",
+           eval_overrides={"num_inference_steps": n}, groups=("main", "steps"))
       for n in (2, 5, 10)),
-    _meanfuser("m0_gaussian_classifier", ("modules", "multimodality"), prior="gaussian", selector="classifier"),
-    _meanfuser("m1_gmn_classifier", ("modules", "multimodality"), selector="classifier"),
-    _meanfuser("m3_gmn_average", ("modules",), selector="average"),
-    *(_meanfuser(f"gmn_k{k}", ("components",), num_proposals=k) for k in (2, 16, 32)),
-    _meanfuser("gmn_manual", ("components",), gmn_method="manual"),
+    _meanfuser("m0_gaussian_classifier", "M0: Gaussian + classifier", ("modules", "multimodality"), prior="gaussian",
+               selector="classifier"),
+    _meanfuser("m1_gmn_classifier", "M1: GMN + classifier", ("modules", "multimodality"), selector="classifier"),
+    _meanfuser("m3_gmn_average", "M3: GMN + proposal average", ("modules",), selector="average"),
+    *(_meanfuser(f"gmn_k{k}", f"GMN K={k}", ("components",), num_proposals=k) for k in (2, 16, 32)),
+    _meanfuser("gmn_manual", "GMN K=8, manual centres", ("components",), gmn_method="manual"),
     # LeRobot's own diffusion policy, adapted only where this data and machine require it: each action is
     # already a 4 s plan, so it predicts 8 of them (4 s, the shortest horizon its U-Net allows) and
     # executes one per step like every planner here; the last 6 frames of an episode lack that future
     # (LeRobot's rule: horizon - n_action_steps - n_obs_steps + 1); no ImageNet weights can be downloaded.
-    Cell("lerobot_diffusion", "diffusion", {"horizon": 8, "n_action_steps": 1, "drop_n_last_frames": 6, "pretrained_backbone_weights": None,
-                                       "down_dims": (128, 256, 512)},
-         groups=("main",), shared=False),
+    Cell("lerobot_diffusion", "LeRobot diffusion policy (external)", "diffusion",
+         {"horizon": 8, "n_action_steps": 1, "drop_n_last_frames": 6, "pretrained_backbone_weights": None,
+          "down_dims": (128, 256, 512)},
+         groups=("main",), shared=False, num_proposals=1),
 )
 
 

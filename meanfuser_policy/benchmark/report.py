@@ -28,24 +28,8 @@ from meanfuser_policy.eval.summary import mean_interval
 logger = logging.getLogger(__name__)
 
 REFERENCE_ROWS = {"reference": "reference planner", "demonstrator": "demonstrator (recorded expert)", "constant_velocity": "constant velocity"}
-LABELS = {
-    "meanfuser": "MeanFuser (GMN + MeanFlow N=1 + ARM) = M2",
-    "meanfuser_seed2": "MeanFuser, training seed 2",
-    "transfuser": "TransFuser-style (MLP regression)",
-    "diffusiondrive": "DiffusionDrive-style (20 anchors, 2 DDIM steps)",
-    "diffusiondrive_seed2": "DiffusionDrive-style, training seed 2",
-    "flow_matching_n1": "flow matching (r = t), Euler N=1",
-    "flow_matching_n2": "flow matching, N=2",
-    "flow_matching_n5": "flow matching, N=5",
-    "flow_matching_n10": "flow matching, N=10 (GoalFlow-like)",
-    "m0_gaussian_classifier": "M0: Gaussian + classifier",
-    "m1_gmn_classifier": "M1: GMN + classifier",
-    "m3_gmn_average": "M3: GMN + proposal average",
-    "gmn_k2": "GMN K=2", "gmn_k16": "GMN K=16", "gmn_k32": "GMN K=32",
-    "gmn_manual": "GMN K=8, manual centres",
-    "lerobot_diffusion": "LeRobot diffusion policy (external)",
-}
-PROPOSALS = {"transfuser": 1, "diffusiondrive": 20, "lerobot_diffusion": 1, "gmn_k2": 2, "gmn_k16": 16, "gmn_k32": 32}
+LABELS = {c.name: c.label or c.name for c in CELLS}
+PROPOSALS = {c.name: c.proposals for c in CELLS}
 MAIN_METRICS = (("mean_nc", "NC"), ("mean_dac", "DAC"), ("mean_ttc", "TTC"), ("mean_c", "C"), ("mean_ep", "EP"),
                 ("mean_pdms", "PDMS"), ("mean_epdms", "EPDMS"))
 
@@ -110,7 +94,7 @@ def proposal_table(rows: dict[str, dict], names: list[str], with_pdms: bool = Tr
     for name in names:
         r = rows.get(name)
         label = LABELS.get(name, name)
-        k = PROPOSALS.get(name, 8)
+        k = PROPOSALS[name]
         if r is None:
             lines.append(f"| {label} | {k} | not run yet |" + " |" * (len(head) - 3))
             continue

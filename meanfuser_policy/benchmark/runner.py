@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> None:
         logger.info("%s: done (%s)", c.name, ", ".join(f"{s} ep. PDMS {r['episode_pdms']['mean']:.3f}" for s, r in record["scenarios"].items()))
         write_report(args)
     done = finished_cells(args.results)
-    if all(c.name in done for c in todo):
+    if all(c.name in done for c in CELLS):  # a partial --cells run leaves these to the full one
         finish(args, done)
 
 
