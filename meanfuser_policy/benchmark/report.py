@@ -31,7 +31,7 @@ REFERENCE_ROWS = {"reference": "reference planner", "demonstrator": "demonstrato
 LABELS = {c.name: c.label or c.name for c in CELLS}
 PROPOSALS = {c.name: c.proposals for c in CELLS}
 MAIN_METRICS = (("mean_nc", "NC"), ("mean_dac", "DAC"), ("mean_ttc", "TTC"), ("mean_c", "C"), ("mean_ep", "EP"),
-                ("mean_pdms", "PDMS"), ("mean_epdms", "EPDMS"))
+                ("mean_pdms", "PDMS"), ("mean_lk", "LK"), ("mean_hc", "HC"), ("mean_ec", "EC"), ("mean_epdms", "EPDMS"))
 
 
 def read_results(path: Path) -> dict[str, dict]:
@@ -255,8 +255,10 @@ def write_report(results_path: Path, reference_root: Path, bench_root: Path, out
             "single cells). This file is written by `python -m meanfuser_policy.benchmark.report` from the measured rows.", "",
             "## Setup", "", *setup_section(results), "", "## Bars (issue 5)", "", *bars(rows, speed, results_path.parent / "eval"), "",
             "## Main table (test seeds, 100 episodes per scenario)", "",
-            "ep. PDMS counts every 4 s window a full-length episode would have (a crash scores 0 for the rest); PDMS, EPDMS, NC, "
-            "DAC, TTC, C (comfort) and EP are window means of the episodes as driven. Intervals: 95 %.", ""]
+            "ep. PDMS counts every 4 s window a full-length episode would have (a crash scores 0 for the rest); PDMS, EPDMS and "
+            "their terms are window means of the episodes as driven: NC, DAC, TTC, C (comfort of the executed trajectory), EP; "
+            "EPDMS adds LK (lane keeping), HC (comfort including the second before the window) and EC (two plans 0.5 s apart "
+            "agree within NAVSIM's bounds). Intervals: 95 %.", ""]
     for sc in SCENARIOS:
         text += [f"### {sc}", "", *main_table(rows, sc, names), ""]
     text += ["![episode PDMS per method](benchmark/figures/episode_pdms.png)", "",
