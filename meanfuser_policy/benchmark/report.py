@@ -119,8 +119,9 @@ def _pct(x: float | None) -> str:
 
 def seeds_table(rows: dict[str, dict]) -> list[str]:
     lines = ["| method | scenario | seed 1000 | seed 1001 | mean | half range |", "|---|---|---|---|---|---|"]
-    for base in ("meanfuser", "diffusiondrive"):
-        a, b = rows.get(base), rows.get(f"{base}_seed2")
+    repeats = [c.name for c in CELLS if c.name.endswith("_seed2")]
+    for base, repeat in ((name.removesuffix("_seed2"), name) for name in repeats):
+        a, b = rows.get(base), rows.get(repeat)
         for sc in SCENARIOS:
             if a is None or b is None:
                 lines.append(f"| {LABELS[base]} | {sc} | {_f(_mean((a or {}).get('scenarios', {}).get(sc), 'episode_pdms'))} | "
