@@ -1,0 +1,79 @@
+"""How much a planner's consecutive plans differ: the check behind a low EC (extended comfort) score.
+
+``python -m meanfuser_policy.eval.plan_consistency --policy CHECKPOINT [--scenario highway] [--seeds ...]``
+drives validation episodes (never the test seeds) and prints, per episode, how often the most weighted
+proposal changes from one 0.5 s step to the next and how much the chosen plan's mean speed changes.
+A selector that hops between proposals of different speeds shows both; EC only says that the plans
+disagree, not why.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+
+import numpy as np
+import torch
+
+from meanfuser_policy import registry
+from meanfuser_policy.data.splits import split_seeds
+from meanfuser_policy.eval.policies import ACTION
+from meanfuser_policy.eval.torchrl_env import make_env
+from meanfuser_policy.policy.tensordict_module import WEIGHTS
+
+logger = logging.getLogger(__name__)
+
+PLAN_SECONDS = 3.5
+"""Time between the first and the last of the 8 plan poses [s] (0.5 s apart)."""
+
+
+def plan_speed(plan: torch.Tensor) -> float:
+    """Mean speed of an ego-frame plan ``(8, 3)`` from its first to its last pose [m/s]."""
+    return float((plan[-1, :2] - plan[0, :2]).norm() / PLAN_SECONDS)
+
+
+def episode_consistency(policy, scenario: str, seed: int, max_steps: int = 200) -> dict:
+    """One episode: steps, how often the most weighted proposal changed, the mean change of plan speed."""
+    env = make_env(scenario, num_workers=1, episode_seeds=[seed], privileged=False, demonstrator=False)
+    try:
+        td = env.reset()
+        picks, speeds = [], []
+        for _ in range(max_steps):
+            td = policy(td)
+            weights = td.get(WEIGHTS, None)
+            if weights is not None:
+                picks.append(int(weights.reshape(-1, weights.shape[-1])[0].argmax()))
+            speeds.append(plan_speed(td.get(ACTION).reshape(-1, 8, 3)[0]))
+            td = env.step(td)
+            if bool(td["next", "done"].reshape(-1)[0]):
+                break
+            td = td["next"]
+    finally:
+        env.close()
+    return {
+        "seed": seed, "steps": len(speeds),
+        "pick_changes": sum(a != b for a, b in zip(picks, picks[1:])) if picks else None,
+        "mean_speed_change": float(np.abs(np.diff(speeds)).mean()) if len(speeds) > 1 else 0.0,
+    }
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--policy", required=True, help="a registry name or a checkpoint path")
+    p.add_argument("--scenario", default="highway")
+    p.add_argument("--episodes", type=int, default=3, help="the first validation seeds")
+    args = p.parse_args(argv)
+    policy = registry.make_policy(args.policy)
+    rows = [episode_consistency(policy, args.scenario, seed) for seed in split_seeds("val", 0, args.episodes)]
+    for r in rows:
+        changes = "-" if r["pick_changes"] is None else f"{r['pick_changes']} of {r['steps'] - 1} steps"
+        print(f"{args.policy} {args.scenario} seed {r['seed']}: {r['steps']} steps, most weighted proposal changed in "
+              f"{changes}, mean change of plan speed {r['mean_speed_change']:.2f} m/s")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
