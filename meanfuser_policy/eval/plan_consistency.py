@@ -1,6 +1,6 @@
 """How much a planner's consecutive plans differ: the check behind a low EC (extended comfort) score.
 
-``python -m meanfuser_policy.eval.plan_consistency --policy CHECKPOINT [--scenario highway] [--seeds ...]``
+``python -m meanfuser_policy.eval.plan_consistency --policy CHECKPOINT [--scenario highway] [--episodes 3]``
 drives validation episodes (never the test seeds) and prints, per episode, how often the most weighted
 proposal changes from one 0.5 s step to the next and how much the chosen plan's mean speed changes.
 A selector that hops between proposals of different speeds shows both; EC only says that the plans
@@ -21,8 +21,6 @@ from meanfuser_policy.data.splits import split_seeds
 from meanfuser_policy.eval.policies import ACTION
 from meanfuser_policy.eval.torchrl_env import make_env
 from meanfuser_policy.policy.tensordict_module import WEIGHTS
-
-logger = logging.getLogger(__name__)
 
 PLAN_SECONDS = 3.5
 """Time between the first and the last of the 8 plan poses [s] (0.5 s apart)."""
