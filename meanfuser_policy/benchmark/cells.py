@@ -47,7 +47,7 @@ class Cell:
     """
 
     name: str
-    label: str = ""
+    label: str
     policy_type: str = "meanfuser"
     policy: dict = field(default_factory=dict)
     seed: int = SEED

@@ -28,7 +28,7 @@ from meanfuser_policy.eval.summary import mean_interval
 logger = logging.getLogger(__name__)
 
 REFERENCE_ROWS = {"reference": "reference planner", "demonstrator": "demonstrator (recorded expert)", "constant_velocity": "constant velocity"}
-LABELS = {c.name: c.label or c.name for c in CELLS}
+LABELS = {c.name: c.label for c in CELLS}
 PROPOSALS = {c.name: c.proposals for c in CELLS}
 MAIN_METRICS = (("mean_nc", "NC"), ("mean_dac", "DAC"), ("mean_ttc", "TTC"), ("mean_c", "C"), ("mean_ep", "EP"),
                 ("mean_pdms", "PDMS"), ("mean_lk", "LK"), ("mean_hc", "HC"), ("mean_ec", "EC"), ("mean_epdms", "EPDMS"))
@@ -119,8 +119,8 @@ def _pct(x: float | None) -> str:
 
 def seeds_table(rows: dict[str, dict]) -> list[str]:
     lines = ["| method | scenario | seed 1000 | seed 1001 | mean | half range |", "|---|---|---|---|---|---|"]
-    repeats = [c.name for c in CELLS if c.name.endswith("_seed2")]
-    for base, repeat in ((name.removesuffix("_seed2"), name) for name in repeats):
+    for repeat in (c.name for c in CELLS if c.name.endswith("_seed2")):
+        base = repeat.removesuffix("_seed2")
         a, b = rows.get(base), rows.get(repeat)
         for sc in SCENARIOS:
             if a is None or b is None:
