@@ -1,15 +1,20 @@
 """The plan-consistency check reads picks and plan speeds from a real closed-loop episode."""
 
+import numpy as np
 import torch
 
 from meanfuser_policy import registry
-from meanfuser_policy.eval.plan_consistency import episode_consistency, plan_speed
+from meanfuser_policy.envs.tracker import planned_speed
+from meanfuser_policy.eval.plan_consistency import episode_consistency
 
 
-def test_plan_speed_of_a_straight_plan():
-    plan = torch.zeros(8, 3)
-    plan[:, 0] = 10.0 * 0.5 * torch.arange(1, 9)  # 10 m/s, poses 0.5 s apart
-    assert abs(plan_speed(plan) - 10.0) < 1e-5
+def test_planned_speed_of_a_straight_plan_is_the_same_for_torch_and_numpy():
+    plan = torch.zeros(2, 8, 3)
+    plan[0, :, 0] = 10.0 * 0.5 * torch.arange(1, 9)  # 10 m/s, poses 0.5 s apart
+    plan[1, :, 0] = 4.0 * 0.5 * torch.arange(1, 9)
+    plan[1, :, 1] = 3.0  # a lateral offset does not count as forward speed
+    assert torch.allclose(planned_speed(plan), torch.tensor([10.0, 4.0]))
+    assert np.allclose(planned_speed(plan.numpy()), [10.0, 4.0])
 
 
 def test_a_single_plan_policy_has_no_picks_and_a_steady_speed():

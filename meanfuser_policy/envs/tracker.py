@@ -34,6 +34,18 @@ PLAN_HORIZON_STEPS = 8
 """Poses per plan."""
 PLAN_DT = 0.5
 """Time between plan poses [s]."""
+PLAN_HORIZON_S = PLAN_HORIZON_STEPS * PLAN_DT
+"""Time of the last plan pose [s]: plan poses lie at 0.5, 1.0, ..., 4.0 s after the ego's origin."""
+
+
+def planned_speed(plans):
+    """Mean forward speed of ego-frame plans ``(..., 8, 3)`` [m/s]: the last pose's x over the horizon.
+
+    One definition for every report that speaks of a plan's speed (GMN driving styles, plan
+    consistency), measured from the ego's origin so the first 0.5 s (the part the tracker executes)
+    counts. Works on numpy arrays and torch tensors alike.
+    """
+    return plans[..., -1, 0] / PLAN_HORIZON_S
 
 
 @dataclass

@@ -2,7 +2,8 @@
 
 ``python -m meanfuser_policy.eval.plan_consistency --policy CHECKPOINT [--scenario highway] [--episodes 3]``
 drives validation episodes (never the test seeds) and prints, per episode, how often the most weighted
-proposal changes from one 0.5 s step to the next and how much the chosen plan's mean speed changes.
+proposal changes from one 0.5 s step to the next and how much the chosen plan's planned speed
+(``envs.tracker.planned_speed``) changes.
 A selector that hops between proposals of different speeds shows both; EC only says that the plans
 disagree, not why.
 """
@@ -14,22 +15,13 @@ import logging
 import os
 
 import numpy as np
-import torch
 
 from meanfuser_policy import registry
 from meanfuser_policy.data.splits import split_seeds
 from meanfuser_policy.eval.policies import ACTION
+from meanfuser_policy.envs.tracker import planned_speed
 from meanfuser_policy.eval.torchrl_env import make_env
 from meanfuser_policy.policy.tensordict_module import WEIGHTS
-
-PLAN_SECONDS = 3.5
-"""Time between the first and the last of the 8 plan poses [s] (0.5 s apart)."""
-
-
-def plan_speed(plan: torch.Tensor) -> float:
-    """Mean speed of an ego-frame plan ``(8, 3)`` from its first to its last pose [m/s]."""
-    return float((plan[-1, :2] - plan[0, :2]).norm() / PLAN_SECONDS)
-
 
 def episode_consistency(policy, scenario: str, seed: int, max_steps: int = 200) -> dict:
     """One episode: steps, how often the most weighted proposal changed, the mean change of plan speed."""
@@ -42,7 +34,7 @@ def episode_consistency(policy, scenario: str, seed: int, max_steps: int = 200) 
             weights = td.get(WEIGHTS, None)
             if weights is not None:
                 picks.append(int(weights.reshape(-1, weights.shape[-1])[0].argmax()))
-            speeds.append(plan_speed(td.get(ACTION).reshape(-1, 8, 3)[0]))
+            speeds.append(float(planned_speed(td.get(ACTION).reshape(-1, 8, 3)[0])))
             td = env.step(td)
             if bool(td["next", "done"].reshape(-1)[0]):
                 break

@@ -24,19 +24,18 @@ import torch  # noqa: E402
 
 from meanfuser_policy.envs.bev import BevSpec  # noqa: E402
 from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, OBS_STATE  # noqa: E402
+from meanfuser_policy.envs.tracker import planned_speed  # noqa: E402
 from meanfuser_policy.policy.tensordict_module import PlannerActor  # noqa: E402
-
-HORIZON_S = 4.0
 
 
 def component_styles(proposals: np.ndarray, centres: np.ndarray) -> list[dict]:
     """Per component: planned speed and lateral offset (mean, std over scenes) of ``proposals (N, K, 8, 3)``."""
-    speed = proposals[:, :, -1, 0] / HORIZON_S
+    speed = planned_speed(proposals)
     lateral = proposals[:, :, -1, 1]
     return [
         {"component": k, "speed_mean": float(speed[:, k].mean()), "speed_std": float(speed[:, k].std()),
          "lateral_mean": float(lateral[:, k].mean()), "lateral_std": float(lateral[:, k].std()),
-         "centre_speed": float(centres[k, -1, 0] / HORIZON_S), "centre_lateral": float(centres[k, -1, 1])}
+         "centre_speed": float(planned_speed(centres[k])), "centre_lateral": float(centres[k, -1, 1])}
         for k in range(proposals.shape[1])
     ]
 
