@@ -176,7 +176,7 @@ def bars(rows: dict[str, dict], speed: dict | None, eval_root: Path) -> list[str
         beaten = [n for n, v in done.items() if v > m]
         missing = [n for n in learned if n not in rows]
         text = f"MeanFuser {m:.3f}; best other " + (f"{max(done.values()):.3f} ({max(done, key=done.get)})" if done else "-")
-        verdict = "fails: " + ", ".join(beaten) + " higher" if beaten else ("holds" if not missing else f"holds so far ({len(missing)} rows open)")
+        verdict = "fails: " + ", ".join(beaten) + " higher" if beaten else ("holds" if not missing else f"holds so far ({len(missing)} row{'s' if len(missing) > 1 else ''} open)")
         if done:
             best = max(done, key=done.get)
             diff = paired_difference(eval_root, "meanfuser", best, sc)
