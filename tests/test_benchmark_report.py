@@ -35,6 +35,10 @@ def test_report_tables_and_bars_come_from_the_results(tmp_path):
         {"method": "flow_matching_n10", "head_b1_ms": 6.0, "head_b1_ratio": 3.0}]}))
     (bench / "speed_cpu.md").write_text("speed table\n")
     (bench / "discussion.md").write_text("Hand-written reading.\n")
+    (bench / "selector_sensitivity.jsonl").write_text(json.dumps({
+        "checkpoint": "outputs/benchmark/meanfuser/best", "selector": "arm", "other_scene_proposal_move": 3.1,
+        "other_scene_plan_move": 0.021, "all_first_proposal_move": 2.8, "all_first_plan_move": 0.019,
+        "plan_error": 0.8, "best_proposal_error": 0.59}) + "\n")
     ref = tmp_path / "eval" / "reference"
     ref.mkdir(parents=True)
     (ref / "summary.json").write_text(json.dumps({"scenarios": {"highway": summary(0.984), "merge": summary(0.983)}}))
@@ -49,6 +53,7 @@ def test_report_tables_and_bars_come_from_the_results(tmp_path):
     assert "| M3 below M2, highway | M2 0.940, M3 0.800 | holds |" in text
     assert "| GMN covers at least as well as the standard Gaussian (share min-L2 > 0.5 m, M1 vs M0), merge | GMN 75.0 %, Gaussian 60.0 % | fails |" in text
     assert "Hand-written reading." in text
+    assert "| MeanFuser (GMN + MeanFlow N=1 + ARM) = M2 | arm | 3.10 / 0.021 | 2.80 / 0.019 | - | 0.80 | 0.59 |" in text
     assert (bench / "figures" / "episode_pdms.png").stat().st_size > 0
     assert (bench / "figures" / "speed_quality.png").stat().st_size > 0
 
@@ -56,6 +61,7 @@ def test_report_tables_and_bars_come_from_the_results(tmp_path):
 def test_report_without_any_cell_still_renders(tmp_path):
     text = report.write_report(tmp_path / "none.jsonl", tmp_path / "eval", tmp_path, tmp_path / "benchmark.md")
     assert "Cells finished: 0 of" in text and "| open |" in text
+    assert "not measured yet: `python -m meanfuser_policy.eval.selector_sensitivity" in text
 
 
 def test_paired_difference_matches_seeds_both_cells_drove(tmp_path):

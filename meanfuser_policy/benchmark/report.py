@@ -7,6 +7,7 @@ fills in as cells finish; a cell not run yet shows as such). Inputs:
 - ``reports/eval/{reference,demonstrator,constant_velocity}/summary.json``: the reference rows, same
   test seeds and harness (``recipes/eval_reference.sh``);
 - ``reports/benchmark/speed_{cpu,cuda}.json`` (:mod:`meanfuser_policy.benchmark.speed`);
+- ``reports/benchmark/selector_sensitivity.jsonl`` (:mod:`meanfuser_policy.eval.selector_sensitivity`);
 - ``reports/benchmark/discussion.md``: the hand-written reading of the measured rows, appended as is.
 
 Every number in the tables is read from those files; the bars of issue 5 are judged from them here.
@@ -131,6 +132,30 @@ def seeds_table(rows: dict[str, dict]) -> list[str]:
             ca, cb = _mean(a["scenarios"][sc], "collision"), _mean(b["scenarios"][sc], "collision")
             lines.append(f"| {LABELS[base]} | {sc} | {x:.3f} ({100 * ca:.0f} % coll.) | {y:.3f} ({100 * cb:.0f} % coll.) | "
                          f"{(x + y) / 2:.3f} | {abs(x - y) / 2:.3f} |")
+    return lines
+
+
+SENSITIVITY_FILE = "selector_sensitivity.jsonl"
+"""Rows of :mod:`meanfuser_policy.eval.selector_sensitivity`, one per MeanFuser-family checkpoint."""
+
+
+def selector_table(root: Path) -> list[str]:
+    """How far each selector's plan moves when its proposals are swapped (held-out frames)."""
+    f = root / SENSITIVITY_FILE
+    if not f.exists():
+        return ["not measured yet: `python -m meanfuser_policy.eval.selector_sensitivity --policy outputs/benchmark/<cell>/best --steps 10`"]
+    rows = {Path(r["checkpoint"]).parent.name: r for r in map(json.loads, f.read_text().splitlines())}
+    lines = ["| method | selector | another scene's proposals: proposals / plan move [m] | one mode only: proposals / plan move [m] | "
+             "10 sampler steps: proposals / plan move [m] | plan error [m] | nearest proposal error [m] |",
+             "|---|---|---|---|---|---|---|"]
+    for name in [c.name for c in CELLS if c.name in rows] + [n for n in rows if n not in LABELS]:
+        r = rows[name]
+
+        def pair(key: str) -> str:
+            return f"{r[key + '_proposal_move']:.2f} / {r[key + '_plan_move']:.3f}" if key + "_plan_move" in r else "-"
+
+        lines.append(f"| {LABELS.get(name, name)} | {r['selector']} | {pair('other_scene')} | {pair('all_first')} | {pair('steps10')} | "
+                     f"{_f(r.get('plan_error'), 2)} | {_f(r.get('best_proposal_error'), 2)} |")
     return lines
 
 
@@ -270,6 +295,13 @@ def write_report(results_path: Path, reference_root: Path, bench_root: Path, out
              "plan as its one proposal (D = 0).", "",
              *proposal_table(rows, ["diffusiondrive", "transfuser", "m0_gaussian_classifier", "m1_gmn_classifier", "meanfuser",
                                     "m3_gmn_average"]), "",
+             "### Does the selector read its proposals?", "",
+             "The selector run again on the same scene context with the proposals swapped, on held-out dataset frames "
+             "(`meanfuser_policy/eval/selector_sensitivity.py`): each frame given the next frame's proposals (another "
+             "scene), all proposals replaced by the first (one mode only), and proposals sampled from the same noise with 10 "
+             "steps. Moves are mean pose distances over the 8 poses; a plan that stays put while its proposals move has "
+             "been learned from the context alone.", "",
+             *selector_table(bench_root), "",
              "## Number of GMN components and manual centres (paper Table 5)", "",
              *proposal_table(rows, ["gmn_k2", "meanfuser", "gmn_k16", "gmn_k32", "gmn_manual"]), "",
              "## Multimodality: with and without GMN (paper Table 3)", "",

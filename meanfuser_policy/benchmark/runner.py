@@ -13,7 +13,9 @@
    already there is skipped;
 5. report: ``reports/benchmark.md`` is rewritten after every cell (:mod:`meanfuser_policy.benchmark.report`);
    once every cell is done, the speed rows (:mod:`meanfuser_policy.benchmark.speed`, skipped when
-   ``speed_cpu.json`` exists) and the GMN component figures of the MeanFuser cell are added.
+   ``speed_cpu.json`` exists), the selector-sensitivity rows of every trained MeanFuser-family cell
+   (:mod:`meanfuser_policy.eval.selector_sensitivity`, skipped per checkpoint already measured) and the
+   GMN component figures of the MeanFuser cell are added.
 
 Run nothing else on the machine meanwhile: two CPU-bound jobs on 2 cores slow each other several-fold.
 """
@@ -35,6 +37,7 @@ from tqdm import tqdm
 from meanfuser_policy.benchmark import report, speed
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY, Cell, cell
 from meanfuser_policy.data.splits import split_seeds
+from meanfuser_policy.eval import selector_sensitivity
 from meanfuser_policy.eval.run import SPARE_SEEDS, evaluate_scenario
 from meanfuser_policy.eval.select_checkpoint import select
 from meanfuser_policy.eval.summary import summarize, write_summary
@@ -165,10 +168,17 @@ def write_report(args: argparse.Namespace) -> None:
 
 
 def finish(args: argparse.Namespace, done: set[str]) -> None:
-    """The stages that need every cell's run (or none): speed rows, GMN figures, the report."""
+    """The stages that need every cell's run (or none): speed rows, selector sensitivity, GMN figures, the report."""
     bench = args.eval_root.parent
     if not (bench / "speed_cpu.json").exists():
         speed.main(["--out", str(bench / "speed_cpu.json")])
+    sensitivity = bench / report.SENSITIVITY_FILE
+    measured = {json.loads(line)["checkpoint"] for line in sensitivity.read_text().splitlines()} if sensitivity.exists() else set()
+    missing = [str(args.runs / c.name / "best") for c in CELLS
+               if c.name in done and c.policy_type == "meanfuser" and c.trained_by is None]
+    missing = [m for m in missing if m not in measured]
+    if missing:
+        selector_sensitivity.main(["--policy", *missing, "--dataset", str(args.val_data), "--steps", "10", "--out", str(sensitivity)])
     figures = bench / "multimodality"
     if "meanfuser" in done and not (figures / "gmn_proposals.png").exists():
         gmn_report.main(["--checkpoint", str(args.runs / "meanfuser" / "best"), "--dataset", str(args.val_data), "--out", str(figures)])
