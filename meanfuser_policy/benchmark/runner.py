@@ -174,9 +174,9 @@ def finish(args: argparse.Namespace, done: set[str]) -> None:
         speed.main(["--out", str(bench / "speed_cpu.json")])
     sensitivity = bench / report.SENSITIVITY_FILE
     measured = {json.loads(line)["checkpoint"] for line in sensitivity.read_text().splitlines()} if sensitivity.exists() else set()
-    missing = [str(args.runs / c.name / "best") for c in CELLS
+    trained = [str(args.runs / c.name / "best") for c in CELLS
                if c.name in done and c.policy_type == "meanfuser" and c.trained_by is None]
-    missing = [m for m in missing if m not in measured]
+    missing = [checkpoint for checkpoint in trained if checkpoint not in measured]
     if missing:
         selector_sensitivity.main(["--policy", *missing, "--dataset", str(args.val_data), "--steps", "10", "--out", str(sensitivity)])
     figures = bench / "multimodality"
