@@ -42,7 +42,7 @@ def batch(seed: int = 0) -> dict:
     }
 
 
-@pytest.mark.parametrize("selector", ["arm", "classifier", "average"])
+@pytest.mark.parametrize("selector", ["arm", "classifier", "average", "residual_arm"])
 @pytest.mark.parametrize("prior", ["gmn", "gaussian"])
 def test_outputs_have_the_documented_shapes(prior, selector):
     policy = make_policy(prior=prior, selector=selector).eval()
@@ -56,14 +56,41 @@ def test_outputs_have_the_documented_shapes(prior, selector):
         assert (out["action"][:, None] - out["proposals"]).abs().amax((2, 3)).min(1).values.max() < 1e-4
 
 
-@pytest.mark.parametrize("selector", ["arm", "classifier"])
+@pytest.mark.parametrize("selector", ["arm", "classifier", "residual_arm"])
 def test_gradients_reach_every_parameter(selector):
     policy = make_policy(selector=selector)
+    if selector == "residual_arm":  # its offset's last layer starts at zero, which blocks the layers before it
+        opt = torch.optim.SGD(policy.parameters(), lr=1e-2)
+        policy.forward(batch())[0].backward()
+        opt.step()
+        opt.zero_grad()
     loss, parts = policy.forward(batch())
     assert torch.isfinite(loss) and set(parts) == {"loss_meanflow", "loss_selector", "loss_map"}
     loss.backward()
     missing = [n for n, p in policy.named_parameters() if p.grad is None or not p.grad.abs().sum() > 0]
     assert missing == []
+
+
+def test_residual_arm_starts_from_its_weighted_proposals_and_learns_to_weight_the_nearest():
+    from meanfuser_policy.model.selectors import ResidualReconstruction
+
+    torch.manual_seed(0)
+    arm = ResidualReconstruction(num_proposals=4, d_model=32, num_heads=4, ffn_dim=64, num_layers=1, hidden_dim=64)
+    proposals, context = torch.randn(B, 4, 8, 4), torch.randn(B, 6, 32)
+    plan, weights = arm(proposals, context)
+    assert torch.allclose(plan, torch.einsum("bk,bksc->bsc", weights, proposals), atol=1e-6)
+    # A target next to proposal 2: the cross-entropy term pulls the weights there.
+    target = proposals[:, 2] + 0.01 * torch.randn(B, 8, 4)
+    opt = torch.optim.Adam(arm.parameters(), lr=3e-3)
+    before = weights[:, 2].mean().item()
+    for _ in range(60):
+        plan, weights = arm(proposals, context)
+        loss = arm.loss(plan, weights, proposals, target)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert weights[:, 2].mean().item() > max(0.8, before + 0.3)
+    assert (plan - target).abs().mean() < 0.5 * (proposals.mean(1) - target).abs().mean()
 
 
 def test_loss_falls_on_a_fixed_batch():

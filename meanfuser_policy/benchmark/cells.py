@@ -95,6 +95,9 @@ CELLS: tuple[Cell, ...] = (
     _meanfuser("flow_matching_n1_seed2", "flow matching N=1, training seed 2", ("seeds",), seed=SEED + 1, **FLOW_MATCHING),
     *(_meanfuser(f"gmn_k{k}", f"GMN K={k}", ("components",), num_proposals=k) for k in (2, 16, 32)),
     _meanfuser("gmn_manual", "GMN K=8, manual centres", ("components",), gmn_method="manual"),
+    # Not in the paper: MeanFuser's ARM plans from the context and ignores its proposals
+    # (reports/benchmark/discussion.md); this row anchors the ARM's plan on its score-weighted proposals.
+    _meanfuser("meanfuser_residual_arm", "M2 with a residual ARM (not in the paper)", ("modules",), selector="residual_arm"),
     # LeRobot's own diffusion policy, adapted only where this data and machine require it: each action is
     # already a 4 s plan, so it predicts 8 of them (4 s, the shortest horizon its U-Net allows) and
     # executes one per step like every planner here; the last 6 frames of an episode lack that future

@@ -294,7 +294,7 @@ def write_report(results_path: Path, reference_root: Path, bench_root: Path, out
              "position error over the 8 poses) from the demonstrator's plan from the same state; a single-plan method counts its "
              "plan as its one proposal (D = 0).", "",
              *proposal_table(rows, ["diffusiondrive", "transfuser", "m0_gaussian_classifier", "m1_gmn_classifier", "meanfuser",
-                                    "m3_gmn_average"]), "",
+                                    "m3_gmn_average", "meanfuser_residual_arm"]), "",
              "### Does the selector read its proposals?", "",
              "The selector run again on the same scene context with the proposals swapped, on held-out dataset frames "
              "(`meanfuser_policy/eval/selector_sensitivity.py`): each frame given the next frame's proposals (another "

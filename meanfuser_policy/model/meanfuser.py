@@ -22,7 +22,7 @@ from meanfuser_policy.model.encoder import MapHead, SceneEncoder
 from meanfuser_policy.model.head import MeanFlowHead
 from meanfuser_policy.model.meanflow import MeanFlow
 from meanfuser_policy.model.priors import GaussianMixturePrior, StandardGaussianPrior
-from meanfuser_policy.model.selectors import AdaptiveReconstruction, AveragingSelector, ClassifierSelector
+from meanfuser_policy.model.selectors import AdaptiveReconstruction, AveragingSelector, ClassifierSelector, ResidualReconstruction
 
 
 class MeanFuserModel(nn.Module):
@@ -46,6 +46,8 @@ class MeanFuserModel(nn.Module):
         self.head = MeanFlowHead(c.d_model, c.num_heads, c.head_ffn_dim, self.encoder.num_bev_tokens + c.num_context_tokens)
         if c.selector == "arm":
             self.selector = AdaptiveReconstruction(c.num_proposals, c.d_model, c.num_heads, c.arm_ffn_dim, c.arm_layers, c.arm_hidden_dim)
+        elif c.selector == "residual_arm":
+            self.selector = ResidualReconstruction(c.num_proposals, c.d_model, c.num_heads, c.arm_ffn_dim, c.arm_layers, c.arm_hidden_dim)
         elif c.selector == "classifier":
             self.selector = ClassifierSelector(c.num_proposals, c.d_model, c.num_heads, c.arm_ffn_dim)
         else:

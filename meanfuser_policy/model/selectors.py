@@ -13,6 +13,11 @@ loss does not train the head) and the context tokens ``(B, C, D)``, and return t
 - :class:`ClassifierSelector` (M0/M1): scores each proposal, trained with cross-entropy towards the
   proposal nearest to the ground truth; returns the argmax proposal. Weights: the softmax scores.
 - :class:`AveragingSelector` (M3): the mean of the proposals; nothing to train.
+- :class:`ResidualReconstruction` (not in the paper or its code): the ARM's trunk, but the plan is the
+  score-weighted proposals plus a reconstructed offset, the scores trained like the classifier's. Why:
+  the faithful ARM learns to plan from the context alone and ignores its proposals
+  (``reports/benchmark/discussion.md``); starting from the proposals (the offset starts at zero) makes
+  reading them the default path.
 """
 
 from __future__ import annotations
@@ -56,6 +61,11 @@ class AdaptiveReconstruction(nn.Module):
         return F.l1_loss(plan, target)
 
 
+def _nearest_proposal(proposals: Tensor, target: Tensor) -> Tensor:
+    """Index ``(B,)`` of the proposal closest to the target plan (mean L1 in the latent space)."""
+    return (proposals - target[:, None]).abs().flatten(2).mean(-1).argmin(-1)
+
+
 class ClassifierSelector(nn.Module):
     def __init__(self, num_proposals: int, d_model: int, num_heads: int, ffn_dim: int) -> None:
         super().__init__()
@@ -71,8 +81,7 @@ class ClassifierSelector(nn.Module):
         return proposals[torch.arange(len(best), device=best.device), best], logits.softmax(-1)
 
     def loss(self, plan: Tensor, weights: Tensor, proposals: Tensor, target: Tensor) -> Tensor:
-        nearest = (proposals - target[:, None]).abs().flatten(2).mean(-1).argmin(-1)
-        return F.nll_loss(weights.clamp_min(1e-8).log(), nearest)
+        return F.nll_loss(weights.clamp_min(1e-8).log(), _nearest_proposal(proposals, target))
 
 
 class AveragingSelector(nn.Module):
@@ -82,3 +91,32 @@ class AveragingSelector(nn.Module):
 
     def loss(self, plan: Tensor, weights: Tensor, proposals: Tensor, target: Tensor) -> Tensor:
         return plan.new_zeros(())
+
+
+class ResidualReconstruction(AdaptiveReconstruction):
+    """The ARM's layers with a plan anchored on the proposals: ``sum_k w_k proposal_k + offset``.
+
+    ``w = softmax(score(token_k))`` after the decoder layers; the offset is the ARM's reconstruction MLP,
+    its last layer zero-initialised, so training starts from the weighted proposals. Loss: L1 of the
+    plan to the ground truth plus the classifier's cross-entropy towards the nearest proposal (the L1
+    alone would let the offset absorb everything, as the faithful ARM's output does). Weights: ``w``.
+    """
+
+    def __init__(
+        self, num_proposals: int, d_model: int, num_heads: int, ffn_dim: int, num_layers: int = 3, hidden_dim: int = 1024
+    ) -> None:
+        super().__init__(num_proposals, d_model, num_heads, ffn_dim, num_layers, hidden_dim)
+        self.score = nn.Linear(d_model, 1)
+        init_weights(self.score)
+        nn.init.zeros_(self.reconstruct[-1].weight)
+
+    def forward(self, proposals: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+        x = self.embed(rearrange(proposals, "b k s c -> b k (s c)"))
+        for layer in self.layers:
+            x, _ = layer(x, context)
+        weights = self.score(x).squeeze(-1).softmax(-1)
+        offset = rearrange(self.reconstruct(rearrange(x, "b k d -> b (k d)")), "b (s c) -> b s c", s=PLAN_STEPS)
+        return torch.einsum("bk,bksc->bsc", weights, proposals) + offset, weights
+
+    def loss(self, plan: Tensor, weights: Tensor, proposals: Tensor, target: Tensor) -> Tensor:
+        return F.l1_loss(plan, target) + F.nll_loss(weights.clamp_min(1e-8).log(), _nearest_proposal(proposals, target))

@@ -17,7 +17,7 @@ from meanfuser_policy.policy.configuration_bev_planner import BevPlannerConfig
 
 PRIORS = ("gmn", "gaussian")
 GMN_METHODS = ("kmeans", "manual")
-SELECTORS = ("arm", "classifier", "average")
+SELECTORS = ("arm", "classifier", "average", "residual_arm")
 
 
 @PreTrainedConfig.register_subclass("meanfuser")
@@ -56,7 +56,8 @@ class MeanFuserConfig(BevPlannerConfig):
 
     # Selector.
     selector: str = "arm"
-    """``"arm"`` (MeanFuser), ``"classifier"`` (M0/M1) or ``"average"`` (M3)."""
+    """``"arm"`` (MeanFuser), ``"classifier"`` (M0/M1), ``"average"`` (M3) or ``"residual_arm"`` (not in the
+    paper: the ARM's plan anchored on its score-weighted proposals, :class:`~meanfuser_policy.model.selectors.ResidualReconstruction`)."""
     arm_layers: int = 3
     arm_ffn_dim: int = 512
     arm_hidden_dim: int = 1024
