@@ -60,6 +60,31 @@ def test_coverage_of_a_single_plan_planner_counts_its_plan_as_its_one_proposal(t
     assert all(x >= 0.0 for x in rows[0]["min_l2_per_step"])
 
 
+class NoisySpeed(torch.nn.Module):
+    """A constant-velocity plan whose speed is scaled by a random factor drawn from torch's global RNG."""
+
+    def forward(self, state):
+        t = torch.arange(1, 9, dtype=state.dtype) * 0.5
+        x = (state[..., 0:1] * (1 + 0.3 * torch.randn_like(state[..., 0:1]))) * t
+        return torch.stack([x, torch.zeros_like(x), torch.zeros_like(x)], -1)
+
+
+def test_a_stochastic_policy_drives_the_same_episodes_on_every_run(tmp_path):
+    from tensordict.nn import TensorDictModule
+
+    from meanfuser_policy import registry
+    from meanfuser_policy.eval.run import evaluate_scenario
+
+    registry.register_policy("test_noisy", lambda: TensorDictModule(NoisySpeed(), in_keys=["observation.state"], out_keys=["action"]),
+                             overwrite=True)
+    seeds, spare = split_seeds("test", 0, 1), split_seeds("test", 1, 2)
+    runs = []
+    for name in ("a", "b"):
+        torch.rand(7)  # the caller's RNG state differs between the runs
+        runs.append(evaluate_scenario("test_noisy", "highway", seeds, spare, tmp_path / name, env_config={"duration": 3}))
+    assert runs[0][0]["distance"] == runs[1][0]["distance"] and runs[0][0]["episode_pdms"] == runs[1][0]["episode_pdms"]
+
+
 def test_finished_rows_are_reused_only_for_the_same_policy_and_settings(tmp_path):
     from meanfuser_policy.eval.run import evaluate_scenario
 

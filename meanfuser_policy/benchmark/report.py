@@ -259,6 +259,10 @@ def setup_section(results: dict[str, dict]) -> list[str]:
         "for 100 epochs of NAVSIM at batch 256 on GPUs; a GPU budget would allow the paper-sized "
         "widths (`PROFILE=gpu` of `recipes/train_meanfuser.sh`), several training seeds per row and more test episodes, which "
         "would narrow the intervals below (a 100-episode collision rate is known to +-5 points).",
+        "- Reproducible to the bit: on a fresh machine, `bash recipes/record_demos.sh` re-recorded the same 7,452 + 745 frames "
+        "and retraining the M0 cell gave a 5,000-step checkpoint with the same SHA-256 as the first run (dd704aae...), so an "
+        "evaluation cut off on one machine resumes on another (its rows are stamped with the weights' hash and reused only "
+        "for the same weights).",
         "- Speed rows are measured on the same machine in one process (`meanfuser_policy/benchmark/speed.py`), networks built "
         "from the cells' configs.",
         "- Checkpoints chosen on the validation seeds (step): " + (", ".join(

@@ -3,7 +3,8 @@
 For each scenario the held-out test seeds (``datasets/README.md``) are dealt to ``--workers`` envs of a
 ``ParallelEnv`` and driven by a TorchRL ``Collector``. Every finished episode is scored
 (:mod:`meanfuser_policy.eval.episode_metrics`) and appended to ``<out>/<scenario>.jsonl`` at once, so an
-interrupted run keeps its episodes and a rerun skips them. At the end ``<out>/summary.json`` (means with
+interrupted run keeps its episodes and a rerun skips them. A stochastic policy's noise is seeded from the
+first episode to run, so the same run gives the same rows. At the end ``<out>/summary.json`` (means with
 95 % intervals), ``<out>/summary.md`` and pictures (``<out>/<scenario>_snapshots.png``: BEV frames with the
 chosen plan and the proposals; ``<out>/<scenario>_rollout.gif``) are written.
 """
@@ -173,28 +174,36 @@ def evaluate_scenario(
     collector = Collector(env, policy, frames_per_batch=workers, total_frames=-1)
     tracker = _EpisodeTracker(remaining=set(todo), duration=duration, coverage=coverage)
     progress = tqdm(total=len(todo), desc=f"{policy_name} / {scenario}", unit="ep")
-    try:
-        with path.open("a") as f:
-            for batch in collector:
-                batch = batch.reshape(workers, -1) if workers > 1 else batch.unsqueeze(0)
-                for w in range(workers):
-                    for td in batch[w].unbind(0):
-                        finished = tracker.feed(w, td)
-                        if finished is None:
-                            continue
-                        row, episode = finished
-                        f.write(json.dumps(row) + "\n")
-                        f.flush()
-                        rows.append(row)
-                        progress.update()
-                        if episode.frames:
-                            _save_pictures(episode, out / scenario, policy_name)
-                if not tracker.remaining:
-                    break
-    finally:
-        progress.close()
-        collector.shutdown()
+    # A stochastic policy draws its noise from torch's global RNG: seeding it from the first episode to run
+    # makes a run repeatable (the same rows to do give the same episodes); fork_rng keeps the caller's state.
+    with torch.random.fork_rng():
+        torch.manual_seed(todo[0])
+        try:
+            with path.open("a") as f:
+                for row, episode in _finished_episodes(collector, tracker, workers):
+                    f.write(json.dumps(row) + "\n")
+                    f.flush()
+                    rows.append(row)
+                    progress.update()
+                    if episode.frames:
+                        _save_pictures(episode, out / scenario, policy_name)
+        finally:
+            progress.close()
+            collector.shutdown()
     return rows
+
+
+def _finished_episodes(collector: Collector, tracker: "_EpisodeTracker", workers: int):
+    """Yield ``(row, episode)`` as each wanted episode ends; stop right after the last one."""
+    for batch in collector:
+        batch = batch.reshape(workers, -1) if workers > 1 else batch.unsqueeze(0)
+        for w in range(workers):
+            for td in batch[w].unbind(0):
+                finished = tracker.feed(w, td)
+                if finished is not None:
+                    yield finished
+        if not tracker.remaining:
+            return
 
 
 @dataclass
