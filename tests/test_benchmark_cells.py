@@ -53,3 +53,20 @@ def test_every_cell_is_labelled_and_its_proposal_count_is_what_its_config_sample
         config = PreTrainedConfig.get_choice_class(source.policy_type)(**{**(SHARED_POLICY if c.shared else {}), **source.policy})
         sampled = getattr(config, "num_proposals", getattr(config, "num_anchors", 1))
         assert c.proposals == sampled, c.name
+
+
+def test_selector_sensitivity_is_measured_once_per_trained_meanfuser_family_cell(tmp_path, monkeypatch):
+    import argparse
+    import json
+
+    from meanfuser_policy.benchmark import runner
+
+    calls = []
+    monkeypatch.setattr(runner.selector_sensitivity, "main", lambda argv: calls.append(argv))
+    args = argparse.Namespace(eval_root=tmp_path / "eval", runs=Path("runs"), val_data=Path("val"))
+    (tmp_path / "selector_sensitivity.jsonl").write_text(json.dumps({"checkpoint": "runs/meanfuser/best"}) + "\n")
+    runner.measure_selectors(args, {"meanfuser", "m1_gmn_classifier", "transfuser", "flow_matching_n10", "lerobot_diffusion"})
+    # measured already, not MeanFuser's type, evaluation-only and external cells are left out
+    assert len(calls) == 1 and calls[0][:3] == ["--policy", "runs/m1_gmn_classifier/best", "--dataset"]
+    runner.measure_selectors(args, {"transfuser"})
+    assert len(calls) == 1

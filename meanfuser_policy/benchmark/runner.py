@@ -12,10 +12,10 @@
 4. record: one line per finished cell in ``reports/benchmark/results.jsonl``, written at once; a cell
    already there is skipped;
 5. report: ``reports/benchmark.md`` is rewritten after every cell (:mod:`meanfuser_policy.benchmark.report`);
-   once every cell is done, the speed rows (:mod:`meanfuser_policy.benchmark.speed`, skipped when
-   ``speed_cpu.json`` exists), the selector-sensitivity rows of every trained MeanFuser-family cell
-   (:mod:`meanfuser_policy.eval.selector_sensitivity`, skipped per checkpoint already measured) and the
-   GMN component figures of the MeanFuser cell are added.
+   after each trained MeanFuser-family cell its selector-sensitivity row
+   (:mod:`meanfuser_policy.eval.selector_sensitivity`, skipped per checkpoint already measured); once every
+   cell is done, the speed rows (:mod:`meanfuser_policy.benchmark.speed`, skipped when ``speed_cpu.json``
+   exists), any selector-sensitivity row still missing and the GMN component figures of the MeanFuser cell.
 
 Run nothing else on the machine meanwhile: two CPU-bound jobs on 2 cores slow each other several-fold.
 """
@@ -156,6 +156,7 @@ def main(argv: list[str] | None = None) -> None:
         with args.results.open("a") as f:
             f.write(json.dumps(record) + "\n")
         logger.info("%s: done (%s)", c.name, ", ".join(f"{s} ep. PDMS {r['episode_pdms']['mean']:.3f}" for s, r in record["scenarios"].items()))
+        measure_selectors(args, {c.name})  # now, while its checkpoint is surely on this machine
         write_report(args)
     done = finished_cells(args.results)
     if all(c.name in done for c in CELLS):  # a partial --cells run leaves these to the full one
@@ -167,18 +168,23 @@ def write_report(args: argparse.Namespace) -> None:
     logger.info("report: %s", args.report)
 
 
+def measure_selectors(args: argparse.Namespace, names: set[str]) -> None:
+    """Selector-sensitivity rows for the trained MeanFuser-family cells among ``names`` not yet measured."""
+    sensitivity = args.eval_root.parent / report.SENSITIVITY_FILE
+    measured = {json.loads(line)["checkpoint"] for line in sensitivity.read_text().splitlines()} if sensitivity.exists() else set()
+    trained = [str(args.runs / c.name / "best") for c in CELLS
+               if c.name in names and c.policy_type == "meanfuser" and c.trained_by is None]
+    missing = [checkpoint for checkpoint in trained if checkpoint not in measured]
+    if missing:
+        selector_sensitivity.main(["--policy", *missing, "--dataset", str(args.val_data), "--steps", "10", "--out", str(sensitivity)])
+
+
 def finish(args: argparse.Namespace, done: set[str]) -> None:
     """The stages that need every cell's run (or none): speed rows, selector sensitivity, GMN figures, the report."""
     bench = args.eval_root.parent
     if not (bench / "speed_cpu.json").exists():
         speed.main(["--out", str(bench / "speed_cpu.json")])
-    sensitivity = bench / report.SENSITIVITY_FILE
-    measured = {json.loads(line)["checkpoint"] for line in sensitivity.read_text().splitlines()} if sensitivity.exists() else set()
-    trained = [str(args.runs / c.name / "best") for c in CELLS
-               if c.name in done and c.policy_type == "meanfuser" and c.trained_by is None]
-    missing = [checkpoint for checkpoint in trained if checkpoint not in measured]
-    if missing:
-        selector_sensitivity.main(["--policy", *missing, "--dataset", str(args.val_data), "--steps", "10", "--out", str(sensitivity)])
+    measure_selectors(args, done)
     figures = bench / "multimodality"
     if "meanfuser" in done and not (figures / "gmn_proposals.png").exists():
         gmn_report.main(["--checkpoint", str(args.runs / "meanfuser" / "best"), "--dataset", str(args.val_data), "--out", str(figures)])
