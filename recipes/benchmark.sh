@@ -3,8 +3,9 @@
 # trained with lerobot-train on the same data and budget, chosen on validation seeds, evaluated on 100
 # test episodes per scenario, then the speed rows and the report. Resumable at every level: a rerun
 # skips finished cells, resumes a cut-off training from its last checkpoint and an evaluation from its
-# last finished episode. On 2 CPU cores: about 80 minutes per trained cell, 40 per evaluation-only
-# one, 3.5 hours for LeRobot's diffusion policy: some 23 hours in all; run nothing else meanwhile.
+# last finished episode. On 2 CPU cores: about 100 minutes per trained cell (M0, measured: 47 training,
+# 8 selection, 44 test evaluation), 40 per evaluation-only one, 3.5 hours or more for LeRobot's diffusion
+# policy: some 30 hours in all; run nothing else meanwhile.
 #   CELLS="transfuser diffusiondrive" bash recipes/benchmark.sh   # some cells only
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -254,8 +254,8 @@ def setup_section(results: dict[str, dict]) -> list[str]:
         "where this data and machine force a change: horizon 8 (each action is already a 4 s plan), one action executed per "
         "step, no ImageNet weights (offline), and a U-Net of 128-256-512 channels instead of 512-1024-2048 (the default took "
         "10.9 s per training step on 2 cores, 15 hours for the budget; 1.6 s at this width).",
-        "- Budget: what 2 CPU cores finish, about 40 minutes of training per cell (0.5 s per step) plus 40 minutes of "
-        "selection and evaluation (most of it the privileged reference planner that EP compares against). The paper trains "
+        "- Budget: what 2 CPU cores finish, measured on the M0 cell: 47 minutes of training (0.56 s per step), 8 of "
+        "checkpoint selection and 44 of test evaluation (most of it the privileged reference planner that EP compares against). The paper trains "
         "for 100 epochs of NAVSIM at batch 256 on GPUs; a GPU budget would allow the paper-sized "
         "widths (`PROFILE=gpu` of `recipes/train_meanfuser.sh`), several training seeds per row and more test episodes, which "
         "would narrow the intervals below (a 100-episode collision rate is known to +-5 points).",
