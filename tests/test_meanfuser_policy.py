@@ -133,8 +133,9 @@ def test_head_jvp_matches_finite_differences():
     assert torch.allclose(jvp, fd, atol=1e-6)
 
 
-def test_save_and_load_round_trip_exactly(tmp_path):
-    policy = make_policy().eval()
+@pytest.mark.parametrize("selector", ["arm", "residual_arm"])
+def test_save_and_load_round_trip_exactly(tmp_path, selector):
+    policy = make_policy(selector=selector).eval()
     policy.save_pretrained(tmp_path)
     loaded = MeanFuserPolicy.from_pretrained(tmp_path).eval()
     for name, buf in policy.model.prior.named_buffers():
