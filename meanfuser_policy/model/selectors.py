@@ -98,8 +98,9 @@ class ResidualReconstruction(AdaptiveReconstruction):
 
     ``w = softmax(score(token_k))`` after the decoder layers; the offset is the ARM's reconstruction MLP,
     its last layer zero-initialised, so training starts from the weighted proposals. Loss: L1 of the
-    plan to the ground truth plus the classifier's cross-entropy towards the nearest proposal (the L1
-    alone would let the offset absorb everything, as the faithful ARM's output does). Weights: ``w``.
+    plan to the ground truth plus the classifier's cross-entropy towards the nearest proposal (with the
+    L1 alone the offset would be free to plan from the context alone, as the faithful ARM learned to).
+    Weights: ``w``.
     """
 
     def __init__(
