@@ -50,12 +50,20 @@ class AdaptiveReconstruction(nn.Module):
         )
         init_weights(self)
 
-    def forward(self, proposals: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+    def tokens(self, proposals: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+        """Proposal tokens ``(B, K, D)`` after the decoder layers and the last layer's attention weights."""
         x = self.embed(rearrange(proposals, "b k s c -> b k (s c)"))
         for layer in self.layers:
             x, weights = layer(x, context)
-        plan = self.reconstruct(rearrange(x, "b k d -> b (k d)"))
-        return rearrange(plan, "b (s c) -> b s c", s=PLAN_STEPS), weights.mean(1)
+        return x, weights
+
+    def reconstructed(self, x: Tensor) -> Tensor:
+        """The reconstruction MLP over the K flattened tokens, as a latent plan ``(B, 8, 4)``."""
+        return rearrange(self.reconstruct(rearrange(x, "b k d -> b (k d)")), "b (s c) -> b s c", s=PLAN_STEPS)
+
+    def forward(self, proposals: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
+        x, weights = self.tokens(proposals, context)
+        return self.reconstructed(x), weights.mean(1)
 
     def loss(self, plan: Tensor, weights: Tensor, proposals: Tensor, target: Tensor) -> Tensor:
         return F.l1_loss(plan, target)
@@ -112,12 +120,9 @@ class ResidualReconstruction(AdaptiveReconstruction):
         nn.init.zeros_(self.reconstruct[-1].weight)
 
     def forward(self, proposals: Tensor, context: Tensor) -> tuple[Tensor, Tensor]:
-        x = self.embed(rearrange(proposals, "b k s c -> b k (s c)"))
-        for layer in self.layers:
-            x, _ = layer(x, context)
+        x, _ = self.tokens(proposals, context)
         weights = self.score(x).squeeze(-1).softmax(-1)
-        offset = rearrange(self.reconstruct(rearrange(x, "b k d -> b (k d)")), "b (s c) -> b s c", s=PLAN_STEPS)
-        return torch.einsum("bk,bksc->bsc", weights, proposals) + offset, weights
+        return torch.einsum("bk,bksc->bsc", weights, proposals) + self.reconstructed(x), weights
 
     def loss(self, plan: Tensor, weights: Tensor, proposals: Tensor, target: Tensor) -> Tensor:
         return F.l1_loss(plan, target) + F.nll_loss(weights.clamp_min(1e-8).log(), _nearest_proposal(proposals, target))
