@@ -24,6 +24,7 @@ import numpy as np
 
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY
 from meanfuser_policy.benchmark.report_plots import SCENARIOS, plot_pdms, plot_speed_quality, plot_sweep
+from meanfuser_policy.eval.selector_sensitivity import read_rows
 from meanfuser_policy.eval.summary import mean_interval
 
 logger = logging.getLogger(__name__)
@@ -144,7 +145,7 @@ def selector_table(root: Path) -> list[str]:
     f = root / SENSITIVITY_FILE
     if not f.exists():
         return ["not measured yet: `python -m meanfuser_policy.eval.selector_sensitivity --policy outputs/benchmark/<cell>/best --steps 10`"]
-    rows = {Path(r["checkpoint"]).parent.name: r for r in map(json.loads, f.read_text().splitlines())}
+    rows = {Path(checkpoint).parent.name: r for checkpoint, r in read_rows(f).items()}
     lines = ["| method | selector | another scene's proposals: proposals / plan move [m] | one mode only: proposals / plan move [m] | "
              "10 sampler steps: proposals / plan move [m] | plan error [m] | nearest proposal error [m] |",
              "|---|---|---|---|---|---|---|"]

@@ -171,7 +171,7 @@ def write_report(args: argparse.Namespace) -> None:
 def measure_selectors(args: argparse.Namespace, names: set[str]) -> None:
     """Selector-sensitivity rows for the trained MeanFuser-family cells among ``names`` not yet measured."""
     sensitivity = args.eval_root.parent / report.SENSITIVITY_FILE
-    measured = {json.loads(line)["checkpoint"] for line in sensitivity.read_text().splitlines()} if sensitivity.exists() else set()
+    measured = selector_sensitivity.read_rows(sensitivity)
     trained = [str(args.runs / c.name / "best") for c in CELLS
                if c.name in names and c.policy_type == "meanfuser" and c.trained_by is None]
     missing = [checkpoint for checkpoint in trained if checkpoint not in measured]

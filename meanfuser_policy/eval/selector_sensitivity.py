@@ -29,8 +29,6 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
-from meanfuser_policy.envs.plan_tracking_env import OBS_BEV, OBS_STATE
-
 log = logging.getLogger(__name__)
 
 
@@ -82,22 +80,23 @@ def selector_sensitivity(
 
 def checkpoint_row(checkpoint: Path, dataset: Path, frames: int, steps: int | None = None) -> dict:
     """One checkpoint's row on ``frames`` frames spread over ``dataset``."""
-    from meanfuser_policy.model.gmn_report import load_frames
+    from meanfuser_policy.model.gmn_report import frames_batch, load_frames
     from meanfuser_policy.policy.tensordict_module import PlannerActor
 
     actor = PlannerActor.from_pretrained(checkpoint)
     picked = load_frames(dataset, frames, actor.policy.config.observation_delta_indices)
-    batch = actor.preprocessor({OBS_BEV: torch.stack([f[OBS_BEV] for f in picked]),
-                                OBS_STATE: torch.stack([f[OBS_STATE] for f in picked])})
-    row = selector_sensitivity(actor.policy, batch, torch.stack([f["action"] for f in picked]), steps)
+    row = selector_sensitivity(actor.policy, frames_batch(actor, picked), torch.stack([f["action"] for f in picked]), steps)
     return {"checkpoint": str(checkpoint), "dataset": str(dataset), "selector": actor.policy.config.selector, **row}
+
+
+def read_rows(path: Path) -> dict[str, dict]:
+    """The rows of a JSON-lines file written by :func:`write_rows`, by checkpoint (none if it is missing)."""
+    return {r["checkpoint"]: r for r in map(json.loads, path.read_text().splitlines())} if path.exists() else {}
 
 
 def write_rows(rows: list[dict], out: Path) -> None:
     """Merge ``rows`` into the JSON-lines file ``out``, one row per checkpoint (a new row replaces an old one)."""
-    kept = {}
-    if out.exists():
-        kept = {r["checkpoint"]: r for r in map(json.loads, out.read_text().splitlines())}
+    kept = read_rows(out)
     kept.update({r["checkpoint"]: r for r in rows})
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("".join(json.dumps(r) + "\n" for r in kept.values()))

@@ -54,10 +54,14 @@ def load_frames(root: Path, count: int, delta_indices: list[int] | None = None) 
     return [ds[int(i)] for i in picks]
 
 
+def frames_batch(actor: PlannerActor, frames: list[dict]) -> dict:
+    """Dataset frames as one batch through the actor's preprocessor, as its policy's ``plan`` takes it."""
+    return actor.preprocessor({OBS_BEV: torch.stack([f[OBS_BEV] for f in frames]), OBS_STATE: torch.stack([f[OBS_STATE] for f in frames])})
+
+
 def plan_frames(actor: PlannerActor, frames: list[dict]) -> np.ndarray:
     """Proposals ``(F, K, 8, 3)`` of the actor's policy for dataset frames (their own history, if any)."""
-    batch = {OBS_BEV: torch.stack([f[OBS_BEV] for f in frames]), OBS_STATE: torch.stack([f[OBS_STATE] for f in frames])}
-    return actor.policy.plan(actor.preprocessor(batch))["proposals"].numpy()
+    return actor.policy.plan(frames_batch(actor, frames))["proposals"].numpy()
 
 
 def current_image(frame: dict) -> np.ndarray:
