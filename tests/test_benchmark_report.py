@@ -71,3 +71,16 @@ def test_paired_difference_matches_seeds_both_cells_drove(tmp_path):
     mean, low, high, n = report.paired_difference(tmp_path, "a", "b", "merge")
     assert n == 2 and abs(mean - 0.1) < 1e-9 and abs(high - low) < 1e-9  # seeds 1 and 2 only, both +0.1
     assert report.paired_difference(tmp_path, "a", "missing", "merge") is None
+
+
+def test_setup_names_each_cells_checkpoint_with_the_validation_scores_it_was_chosen_by(tmp_path):
+    from meanfuser_policy.benchmark.runner import validation_scores
+
+    decision = {"best": "005000", "checkpoints": {
+        "003750": {"scenarios": {}, "score": 0.84337}, "005000": {"scenarios": {}, "score": 0.90324}}}
+    lines = [{"cell": "m1_gmn_classifier", "checkpoint": "005000", "validation_scores": validation_scores(decision),
+              "scenarios": {"highway": summary(0.88), "merge": summary(0.91)}},
+             {"cell": "meanfuser", "checkpoint": "005000", "scenarios": {"highway": summary(0.94), "merge": summary(0.98)}}]
+    (tmp_path / "results.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    text = report.write_report(tmp_path / "results.jsonl", tmp_path / "eval", tmp_path, tmp_path / "benchmark.md")
+    assert "m1_gmn_classifier 005000 (003750 0.843, 005000 0.903), meanfuser 005000." in text

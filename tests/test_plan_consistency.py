@@ -21,3 +21,16 @@ def test_a_single_plan_policy_has_no_picks_and_a_steady_speed():
     row = episode_consistency(registry.make_policy("constant_velocity"), "highway", seed=1_000_000, max_steps=4)
     assert row["steps"] == 4 and row["pick_changes"] is None
     assert row["mean_speed_change"] < 0.5  # constant velocity plans the current speed, which barely changes
+
+
+def test_a_stochastic_policy_gives_the_same_row_on_every_run():
+    from tensordict.nn import TensorDictModule
+    from test_eval_run import NoisySpeed
+
+    policy = TensorDictModule(NoisySpeed(), in_keys=["observation.state"], out_keys=["action"])
+    rows = []
+    for _ in range(2):
+        torch.rand(7)  # the caller's RNG state differs between the runs
+        rows.append(episode_consistency(policy, "highway", seed=1_000_000, max_steps=4))
+    assert rows[0]["mean_speed_change"] > 0.1  # the noise does move the plan speed
+    assert rows[0] == rows[1]

@@ -5,7 +5,7 @@ import json
 import pytest
 import torch
 
-from meanfuser_policy.eval.selector_sensitivity import pose_distance, selector_sensitivity, write_rows
+from meanfuser_policy.eval.selector_sensitivity import pose_distance, read_rows, selector_sensitivity, write_rows
 from test_baselines import transfuser
 from test_meanfuser_policy import batch, make_policy
 
@@ -43,3 +43,11 @@ def test_rows_replace_an_earlier_row_of_the_same_checkpoint(tmp_path):
     write_rows([{"checkpoint": "a", "x": 2}], out)
     rows = [json.loads(line) for line in out.read_text().splitlines()]
     assert rows == [{"checkpoint": "a", "x": 2}, {"checkpoint": "b", "x": 1}]
+
+
+def test_rows_keyed_by_several_fields_replace_only_the_row_with_all_of_them_equal(tmp_path):
+    out, key = tmp_path / "p.jsonl", ("policy", "seed")
+    write_rows([{"policy": "a", "seed": 1, "x": 1}, {"policy": "a", "seed": 2, "x": 1}], out, key=key)
+    write_rows([{"policy": "a", "seed": 2, "x": 2}, {"policy": "b", "seed": 1, "x": 2}], out, key=key)
+    assert read_rows(out, key) == {("a", 1): {"policy": "a", "seed": 1, "x": 1}, ("a", 2): {"policy": "a", "seed": 2, "x": 2},
+                                   ("b", 1): {"policy": "b", "seed": 1, "x": 2}}

@@ -238,6 +238,11 @@ def bars(rows: dict[str, dict], speed: dict | None, eval_root: Path) -> list[str
     return lines
 
 
+def _validation(result: dict) -> str:
+    scores = result.get("validation_scores")
+    return " (" + ", ".join(f"{step} {score:.3f}" for step, score in sorted(scores.items())) + ")" if scores else ""
+
+
 def setup_section(results: dict[str, dict]) -> list[str]:
     done = len([c for c in CELLS if c.name in results])
     return [
@@ -259,15 +264,16 @@ def setup_section(results: dict[str, dict]) -> list[str]:
         "checkpoint selection and 44 of test evaluation (most of it the privileged reference planner that EP compares against). The paper trains "
         "for 100 epochs of NAVSIM at batch 256 on GPUs; a GPU budget would allow the paper-sized "
         "widths (`PROFILE=gpu` of `recipes/train_meanfuser.sh`), several training seeds per row and more test episodes, which "
-        "would narrow the intervals below (a 100-episode collision rate is known to +-5 points).",
+        "would narrow the intervals below (a 100-episode collision rate's 95 % interval spans about 9 points at 5 % and 19 at 50 %).",
         "- Reproducible to the bit: on a fresh machine, `bash recipes/record_demos.sh` re-recorded the same 7,452 + 745 frames "
         "and retraining the M0 cell gave a 5,000-step checkpoint with the same SHA-256 as the first run (dd704aae...), so an "
         "evaluation cut off on one machine resumes on another (its rows are stamped with the weights' hash and reused only "
         "for the same weights).",
         "- Speed rows are measured on the same machine in one process (`meanfuser_policy/benchmark/speed.py`), networks built "
         "from the cells' configs.",
-        "- Checkpoints chosen on the validation seeds (step): " + (", ".join(
-            f"{name} {r.get('checkpoint', '-')}" for name, r in results.items()) or "none yet") + ".",
+        "- Checkpoints chosen on the validation seeds (step; in brackets each candidate's mean validation episode PDMS where the "
+        "results line keeps it): " + (", ".join(
+            f"{name} {r.get('checkpoint', '-')}{_validation(r)}" for name, r in results.items()) or "none yet") + ".",
     ]
 
 

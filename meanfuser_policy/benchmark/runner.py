@@ -95,6 +95,12 @@ def train(c: Cell, run: Path, data: Path, steps: int, batch_size: int) -> None:
     subprocess.run(command, check=True, env={**os.environ, **TRAIN_ENV})
 
 
+def validation_scores(decision: dict) -> dict[str, float]:
+    """Each candidate checkpoint's selection score, kept in the results line: ``selection.json`` lives in
+    the run folder under outputs/, which a fresh machine does not have."""
+    return {step: round(v["score"], 4) for step, v in decision["checkpoints"].items()}
+
+
 def run_cell(c: Cell, args: argparse.Namespace) -> dict:
     """Train (unless evaluation-only), select and evaluate one cell; returns its results line."""
     run = args.runs / c.run_name
@@ -119,6 +125,7 @@ def run_cell(c: Cell, args: argparse.Namespace) -> dict:
     return {
         "cell": c.name, **{k: v for k, v in asdict(c).items() if k != "name"}, "shared_policy": SHARED_POLICY if c.shared else None,
         "budget": {"steps": args.steps, "batch_size": args.batch_size}, "checkpoint": decision["best"],
+        "validation_scores": validation_scores(decision),
         "test_episodes_per_scenario": args.episodes, "scenarios": results,
     }
 
