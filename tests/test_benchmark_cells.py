@@ -70,3 +70,22 @@ def test_selector_sensitivity_is_measured_once_per_trained_meanfuser_family_cell
     assert len(calls) == 1 and calls[0][:3] == ["--policy", "runs/m1_gmn_classifier/best", "--dataset"]
     runner.measure_selectors(args, {"transfuser"})
     assert len(calls) == 1
+
+
+def test_plan_consistency_is_measured_once_per_trained_cell_whose_checkpoint_is_here(tmp_path, monkeypatch):
+    import argparse
+    import json
+
+    from meanfuser_policy.benchmark import runner
+
+    calls = []
+    monkeypatch.setattr(runner.plan_consistency, "main", lambda argv: calls.append(argv))
+    runs = tmp_path / "runs"
+    for name in ("meanfuser", "m1_gmn_classifier", "transfuser", "flow_matching_n1"):
+        (runs / name / "best").mkdir(parents=True)  # diffusiondrive's checkpoint is not on this machine
+    args = argparse.Namespace(eval_root=tmp_path / "eval", runs=runs)
+    (tmp_path / "plan_consistency.jsonl").write_text(
+        json.dumps({"policy": str(runs / "meanfuser" / "best"), "scenario": "highway", "seed": 1}) + "\n")
+    runner.measure_plan_consistency(args, {"meanfuser", "m1_gmn_classifier", "transfuser", "diffusiondrive", "flow_matching_n10"})
+    # measured already, no checkpoint here and evaluation-only cells are left out
+    assert [argv[1] for argv in calls] == [str(runs / "transfuser" / "best"), str(runs / "m1_gmn_classifier" / "best")]

@@ -39,6 +39,9 @@ def test_report_tables_and_bars_come_from_the_results(tmp_path):
         "checkpoint": "outputs/benchmark/meanfuser/best", "selector": "arm", "other_scene_proposal_move": 3.1,
         "other_scene_plan_move": 0.021, "all_first_proposal_move": 2.8, "all_first_plan_move": 0.019,
         "plan_error": 0.8, "best_proposal_error": 0.59}) + "\n")
+    (bench / "plan_consistency.jsonl").write_text("".join(json.dumps({
+        "policy": "outputs/benchmark/m0_gaussian_classifier/best", "scenario": "highway", "seed": seed, "steps": 60,
+        "pick_changes": picks, "mean_speed_change": 0.5}) + "\n" for seed, picks in ((1_000_001, 55), (1_000_000, 53))))
     ref = tmp_path / "eval" / "reference"
     ref.mkdir(parents=True)
     (ref / "summary.json").write_text(json.dumps({"scenarios": {"highway": summary(0.984), "merge": summary(0.983)}}))
@@ -54,6 +57,7 @@ def test_report_tables_and_bars_come_from_the_results(tmp_path):
     assert "| GMN covers at least as well as the standard Gaussian (share min-L2 > 0.5 m, M1 vs M0), merge | GMN 75.0 %, Gaussian 60.0 % | fails |" in text
     assert "Hand-written reading." in text
     assert "| MeanFuser (GMN + MeanFlow N=1 + ARM) = M2 | arm | 3.10 / 0.021 | 2.80 / 0.019 | - | 0.80 | 0.59 |" in text
+    assert "| M0: Gaussian + classifier | highway | 2 | 53 of 59, 55 of 59 | 0.50, 0.50 |" in text  # in seed order
     assert (bench / "figures" / "episode_pdms.png").stat().st_size > 0
     assert (bench / "figures" / "speed_quality.png").stat().st_size > 0
 
@@ -62,6 +66,7 @@ def test_report_without_any_cell_still_renders(tmp_path):
     text = report.write_report(tmp_path / "none.jsonl", tmp_path / "eval", tmp_path, tmp_path / "benchmark.md")
     assert "Cells finished: 0 of" in text and "| open |" in text
     assert "not measured yet: `python -m meanfuser_policy.eval.selector_sensitivity" in text
+    assert "not measured yet: `python -m meanfuser_policy.eval.plan_consistency" in text
 
 
 def test_paired_difference_matches_seeds_both_cells_drove(tmp_path):

@@ -24,6 +24,7 @@ import numpy as np
 
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY
 from meanfuser_policy.benchmark.report_plots import SCENARIOS, plot_pdms, plot_speed_quality, plot_sweep
+from meanfuser_policy.eval.plan_consistency import ROW_KEY as CONSISTENCY_KEY
 from meanfuser_policy.eval.selector_sensitivity import read_rows
 from meanfuser_policy.eval.summary import mean_interval
 
@@ -157,6 +158,30 @@ def selector_table(root: Path) -> list[str]:
 
         lines.append(f"| {LABELS.get(name, name)} | {r['selector']} | {pair('other_scene')} | {pair('all_first')} | {pair('steps10')} | "
                      f"{_f(r.get('plan_error'), 2)} | {_f(r.get('best_proposal_error'), 2)} |")
+    return lines
+
+
+CONSISTENCY_FILE = "plan_consistency.jsonl"
+"""Rows of :mod:`meanfuser_policy.eval.plan_consistency`, one per checkpoint, scenario and validation seed."""
+
+
+def consistency_table(root: Path) -> list[str]:
+    """How often each planner's pick and planned speed change between consecutive plans (validation episodes)."""
+    f = root / CONSISTENCY_FILE
+    if not f.exists():
+        return ["not measured yet: `python -m meanfuser_policy.eval.plan_consistency --policy outputs/benchmark/<cell>/best "
+                f"--out reports/benchmark/{CONSISTENCY_FILE}`"]
+    by_cell: dict[str, list[dict]] = {}
+    for r in read_rows(f, CONSISTENCY_KEY).values():
+        by_cell.setdefault(Path(r["policy"]).parent.name, []).append(r)
+    lines = ["| method | scenario | episodes (validation seeds) | pick changed [steps] | plan speed change per step [m/s] |",
+             "|---|---|---|---|---|"]
+    for name in [c.name for c in CELLS if c.name in by_cell] + [n for n in by_cell if n not in LABELS]:
+        for scenario in sorted({r["scenario"] for r in by_cell[name]}):
+            rs = sorted((r for r in by_cell[name] if r["scenario"] == scenario), key=lambda r: r["seed"])
+            picks = ", ".join("-" if r["pick_changes"] is None else f"{r['pick_changes']} of {r['steps'] - 1}" for r in rs)
+            speeds = ", ".join(f"{r['mean_speed_change']:.2f}" for r in rs)
+            lines.append(f"| {LABELS.get(name, name)} | {scenario} | {len(rs)} | {picks} | {speeds} |")
     return lines
 
 
@@ -313,6 +338,11 @@ def write_report(results_path: Path, reference_root: Path, bench_root: Path, out
              "steps. Moves are mean pose distances over the 8 poses; a plan that stays put while its proposals move has "
              "been learned from the context alone.", "",
              *selector_table(bench_root), "",
+             "### How often does the pick change?", "",
+             "Consecutive plans (0.5 s apart) of validation episodes (`meanfuser_policy/eval/plan_consistency.py`): how "
+             "often the most weighted proposal changes and how much the chosen plan's planned speed (4 s forward "
+             "displacement / 4 s) changes; the check behind a low EC.", "",
+             *consistency_table(bench_root), "",
              "## Number of GMN components and manual centres (paper Table 5)", "",
              *proposal_table(rows, ["gmn_k2", "meanfuser", "gmn_k16", "gmn_k32", "gmn_manual"]), "",
              "## Multimodality: with and without GMN (paper Table 3)", "",

@@ -13,9 +13,11 @@
    already there is skipped;
 5. report: ``reports/benchmark.md`` is rewritten after every cell (:mod:`meanfuser_policy.benchmark.report`);
    after each trained MeanFuser-family cell its selector-sensitivity row
-   (:mod:`meanfuser_policy.eval.selector_sensitivity`, skipped per checkpoint already measured); once every
-   cell is done, the speed rows (:mod:`meanfuser_policy.benchmark.speed`, skipped when ``speed_cpu.json``
-   exists), any selector-sensitivity row still missing and the GMN component figures of the MeanFuser cell.
+   (:mod:`meanfuser_policy.eval.selector_sensitivity`, skipped per checkpoint already measured) and after
+   each trained cell its plan-consistency rows (:mod:`meanfuser_policy.eval.plan_consistency`, likewise);
+   once every cell is done, the speed rows (:mod:`meanfuser_policy.benchmark.speed`, skipped when
+   ``speed_cpu.json`` exists), any of those rows still missing and the GMN component figures of the
+   MeanFuser cell.
 
 Run nothing else on the machine meanwhile: two CPU-bound jobs on 2 cores slow each other several-fold.
 """
@@ -37,7 +39,7 @@ from tqdm import tqdm
 from meanfuser_policy.benchmark import report, speed
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY, Cell, cell
 from meanfuser_policy.data.splits import split_seeds
-from meanfuser_policy.eval import selector_sensitivity
+from meanfuser_policy.eval import plan_consistency, selector_sensitivity
 from meanfuser_policy.eval.run import SPARE_SEEDS, evaluate_scenario
 from meanfuser_policy.eval.select_checkpoint import select
 from meanfuser_policy.eval.summary import summarize, write_summary
@@ -164,6 +166,7 @@ def main(argv: list[str] | None = None) -> None:
             f.write(json.dumps(record) + "\n")
         logger.info("%s: done (%s)", c.name, ", ".join(f"{s} ep. PDMS {r['episode_pdms']['mean']:.3f}" for s, r in record["scenarios"].items()))
         measure_selectors(args, {c.name})  # now, while its checkpoint is surely on this machine
+        measure_plan_consistency(args, {c.name})
         write_report(args)
     done = finished_cells(args.results)
     if all(c.name in done for c in CELLS):  # a partial --cells run leaves these to the full one
@@ -186,12 +189,27 @@ def measure_selectors(args: argparse.Namespace, names: set[str]) -> None:
         selector_sensitivity.main(["--policy", *missing, "--dataset", str(args.val_data), "--steps", "10", "--out", str(sensitivity)])
 
 
+def measure_plan_consistency(args: argparse.Namespace, names: set[str]) -> None:
+    """Plan-consistency rows (3 validation highway episodes) for the trained cells among ``names`` not yet
+    measured whose checkpoint is on this machine (a cell finished on an earlier machine has none here)."""
+    out = args.eval_root.parent / report.CONSISTENCY_FILE
+    measured = {r["policy"] for r in selector_sensitivity.read_rows(out, plan_consistency.ROW_KEY).values()}
+    for c in CELLS:
+        checkpoint = args.runs / c.run_name / "best"
+        if c.name in names and c.trained_by is None and str(checkpoint) not in measured:
+            if checkpoint.exists():
+                plan_consistency.main(["--policy", str(checkpoint), "--out", str(out)])
+            else:
+                logger.warning("%s: no checkpoint at %s, plan consistency not measured", c.name, checkpoint)
+
+
 def finish(args: argparse.Namespace, done: set[str]) -> None:
     """The stages that need every cell's run (or none): speed rows, selector sensitivity, GMN figures, the report."""
     bench = args.eval_root.parent
     if not (bench / "speed_cpu.json").exists():
         speed.main(["--out", str(bench / "speed_cpu.json")])
     measure_selectors(args, done)
+    measure_plan_consistency(args, done)
     figures = bench / "multimodality"
     if "meanfuser" in done and not (figures / "gmn_proposals.png").exists():
         gmn_report.main(["--checkpoint", str(args.runs / "meanfuser" / "best"), "--dataset", str(args.val_data), "--out", str(figures)])
