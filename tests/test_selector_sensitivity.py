@@ -1,11 +1,9 @@
 """The selector-sensitivity check measures what it says: the averaging selector moves with its proposals."""
 
-import json
-
 import pytest
 import torch
 
-from meanfuser_policy.eval.selector_sensitivity import pose_distance, read_rows, selector_sensitivity, write_rows
+from meanfuser_policy.eval.selector_sensitivity import pose_distance, selector_sensitivity
 from test_baselines import transfuser
 from test_meanfuser_policy import batch, make_policy
 
@@ -35,19 +33,3 @@ def test_a_single_frame_and_a_single_plan_policy_are_refused():
         selector_sensitivity(make_policy().eval(), one)
     with pytest.raises(TypeError, match="MeanFuser-family"):
         selector_sensitivity(transfuser().eval(), batch())
-
-
-def test_rows_replace_an_earlier_row_of_the_same_checkpoint(tmp_path):
-    out = tmp_path / "s.jsonl"
-    write_rows([{"checkpoint": "a", "x": 1}, {"checkpoint": "b", "x": 1}], out)
-    write_rows([{"checkpoint": "a", "x": 2}], out)
-    rows = [json.loads(line) for line in out.read_text().splitlines()]
-    assert rows == [{"checkpoint": "a", "x": 2}, {"checkpoint": "b", "x": 1}]
-
-
-def test_rows_keyed_by_several_fields_replace_only_the_row_with_all_of_them_equal(tmp_path):
-    out, key = tmp_path / "p.jsonl", ("policy", "seed")
-    write_rows([{"policy": "a", "seed": 1, "x": 1}, {"policy": "a", "seed": 2, "x": 1}], out, key=key)
-    write_rows([{"policy": "a", "seed": 2, "x": 2}, {"policy": "b", "seed": 1, "x": 2}], out, key=key)
-    assert read_rows(out, key) == {("a", 1): {"policy": "a", "seed": 1, "x": 1}, ("a", 2): {"policy": "a", "seed": 2, "x": 2},
-                                   ("b", 1): {"policy": "b", "seed": 1, "x": 2}}

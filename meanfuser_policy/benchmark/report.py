@@ -25,7 +25,7 @@ import numpy as np
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY
 from meanfuser_policy.benchmark.report_plots import SCENARIOS, plot_pdms, plot_speed_quality, plot_sweep
 from meanfuser_policy.eval.plan_consistency import ROW_KEY as CONSISTENCY_KEY
-from meanfuser_policy.eval.selector_sensitivity import read_rows
+from meanfuser_policy.eval.jsonl_rows import read_rows
 from meanfuser_policy.eval.summary import mean_interval
 
 logger = logging.getLogger(__name__)

@@ -40,6 +40,7 @@ from meanfuser_policy.benchmark import report, speed
 from meanfuser_policy.benchmark.cells import BUDGET, CELLS, SHARED_POLICY, Cell, cell
 from meanfuser_policy.data.splits import split_seeds
 from meanfuser_policy.eval import plan_consistency, selector_sensitivity
+from meanfuser_policy.eval.jsonl_rows import read_rows
 from meanfuser_policy.eval.run import SPARE_SEEDS, evaluate_scenario
 from meanfuser_policy.eval.select_checkpoint import select
 from meanfuser_policy.eval.summary import summarize, write_summary
@@ -181,7 +182,7 @@ def write_report(args: argparse.Namespace) -> None:
 def measure_selectors(args: argparse.Namespace, names: set[str]) -> None:
     """Selector-sensitivity rows for the trained MeanFuser-family cells among ``names`` not yet measured."""
     sensitivity = args.eval_root.parent / report.SENSITIVITY_FILE
-    measured = selector_sensitivity.read_rows(sensitivity)
+    measured = read_rows(sensitivity)
     trained = [str(args.runs / c.name / "best") for c in CELLS
                if c.name in names and c.policy_type == "meanfuser" and c.trained_by is None]
     missing = [checkpoint for checkpoint in trained if checkpoint not in measured]
@@ -193,7 +194,7 @@ def measure_plan_consistency(args: argparse.Namespace, names: set[str]) -> None:
     """Plan-consistency rows (3 validation highway episodes) for the trained cells among ``names`` not yet
     measured whose checkpoint is on this machine (a cell finished on an earlier machine has none here)."""
     out = args.eval_root.parent / report.CONSISTENCY_FILE
-    measured = {r["policy"] for r in selector_sensitivity.read_rows(out, plan_consistency.ROW_KEY).values()}
+    measured = {r["policy"] for r in read_rows(out, plan_consistency.ROW_KEY).values()}
     for c in CELLS:
         checkpoint = args.runs / c.run_name / "best"
         if c.name in names and c.trained_by is None and str(checkpoint) not in measured:

@@ -24,7 +24,7 @@ from tqdm import tqdm
 from meanfuser_policy import registry
 from meanfuser_policy.data.splits import split_seeds
 from meanfuser_policy.eval.policies import ACTION
-from meanfuser_policy.eval.selector_sensitivity import write_rows
+from meanfuser_policy.eval.jsonl_rows import write_rows
 from meanfuser_policy.envs.tracker import planned_speed
 from meanfuser_policy.eval.torchrl_env import make_env
 from meanfuser_policy.policy.tensordict_module import WEIGHTS

@@ -22,12 +22,13 @@ Rows are appended to ``--out`` (one JSON line per checkpoint, replacing an earli
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 from pathlib import Path
 
 import torch
 from torch import Tensor
+
+from meanfuser_policy.eval.jsonl_rows import write_rows
 
 log = logging.getLogger(__name__)
 
@@ -87,25 +88,6 @@ def checkpoint_row(checkpoint: Path, dataset: Path, frames: int, steps: int | No
     picked = load_frames(dataset, frames, actor.policy.config.observation_delta_indices)
     row = selector_sensitivity(actor.policy, frames_batch(actor, picked), torch.stack([f["action"] for f in picked]), steps)
     return {"checkpoint": str(checkpoint), "dataset": str(dataset), "selector": actor.policy.config.selector, **row}
-
-
-def read_rows(path: Path, key: tuple[str, ...] = ("checkpoint",)) -> dict:
-    """The rows of a JSON-lines file written by :func:`write_rows`, by their ``key`` fields (a single field's
-    value when there is one field; none if the file is missing)."""
-    rows = map(json.loads, path.read_text().splitlines()) if path.exists() else []
-    return {_key(r, key): r for r in rows}
-
-
-def write_rows(rows: list[dict], out: Path, key: tuple[str, ...] = ("checkpoint",)) -> None:
-    """Merge ``rows`` into the JSON-lines file ``out``, one row per ``key`` (a new row replaces an old one)."""
-    kept = read_rows(out, key)
-    kept.update({_key(r, key): r for r in rows})
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("".join(json.dumps(r) + "\n" for r in kept.values()))
-
-
-def _key(row: dict, key: tuple[str, ...]):
-    return row[key[0]] if len(key) == 1 else tuple(row[k] for k in key)
 
 
 def main(argv: list[str] | None = None) -> list[dict]:
