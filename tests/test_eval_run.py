@@ -118,3 +118,19 @@ def test_a_cut_off_last_result_line_is_dropped_and_rerun(tmp_path):
     path.write_text('{"seed": 1\n{"seed": 2}\n')
     with pytest.raises(ValueError, match="line 1 is not JSON"):
         _read_rows(path)
+
+
+def test_seeded_noise_repeats_the_draws_and_gives_the_caller_its_own_rng_back():
+    import torch
+
+    from meanfuser_policy.eval.policies import seeded_noise
+
+    torch.manual_seed(123)
+    expected_next = torch.rand(3)
+    torch.manual_seed(123)
+    with seeded_noise(7):
+        first = torch.randn(4)
+    with seeded_noise(7):
+        again = torch.randn(4)
+    assert torch.equal(first, again)
+    assert torch.equal(torch.rand(3), expected_next)  # the block did not consume the caller's stream

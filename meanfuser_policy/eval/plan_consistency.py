@@ -18,14 +18,13 @@ import os
 from pathlib import Path
 
 import numpy as np
-import torch
 from tqdm import tqdm
 
 from meanfuser_policy import registry
 from meanfuser_policy.data.splits import split_seeds
-from meanfuser_policy.eval.policies import ACTION
-from meanfuser_policy.eval.jsonl_rows import write_rows
 from meanfuser_policy.envs.tracker import planned_speed
+from meanfuser_policy.eval.jsonl_rows import write_rows
+from meanfuser_policy.eval.policies import ACTION, seeded_noise
 from meanfuser_policy.eval.torchrl_env import make_env
 from meanfuser_policy.policy.tensordict_module import WEIGHTS
 
@@ -35,13 +34,12 @@ ROW_KEY = ("policy", "scenario", "seed")
 def episode_consistency(policy, scenario: str, seed: int, max_steps: int = 200) -> dict:
     """One episode: steps, how often the most weighted proposal changed, the mean change of plan speed.
 
-    A stochastic policy's noise comes from torch's global RNG: it is seeded from the episode, as in
-    :mod:`meanfuser_policy.eval.run`, so a rerun drives the same episode (fork_rng keeps the caller's state)."""
+    A stochastic policy's noise is seeded from the episode (:func:`~meanfuser_policy.eval.policies.seeded_noise`),
+    as in :mod:`meanfuser_policy.eval.run`, so a rerun drives the same episode."""
     env = make_env(scenario, num_workers=1, episode_seeds=[seed], privileged=False, demonstrator=False)
     picks, speeds = [], []
     try:
-        with torch.random.fork_rng():
-            torch.manual_seed(seed)
+        with seeded_noise(seed):
             td = env.reset()
             for _ in range(max_steps):
                 td = policy(td)

@@ -8,6 +8,9 @@ and these modules copy them to ``action``; constant velocity needs only ``observ
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule
@@ -44,6 +47,17 @@ def reference_policy() -> TensorDictModule:
 
 def demonstrator_policy() -> TensorDictModule:
     return TensorDictModule(CopyPlan(), in_keys=[DEMONSTRATOR_PLAN], out_keys=[ACTION])
+
+
+@contextmanager
+def seeded_noise(seed: int) -> Iterator[None]:
+    """Seed torch's global RNG, where a stochastic policy (a prior's noise) draws from, for the block.
+
+    Evaluation seeds it from an episode so that a rerun drives the same episodes; ``fork_rng`` gives the
+    caller its own RNG state back afterwards."""
+    with torch.random.fork_rng():
+        torch.manual_seed(seed)
+        yield
 
 
 def validate_policy_output(td: TensorDictBase) -> None:

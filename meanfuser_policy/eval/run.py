@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torchrl.collectors import Collector
@@ -30,7 +29,7 @@ from meanfuser_policy.envs.frames import ego_to_map_poses
 from meanfuser_policy.envs.bev import BevSpec
 from meanfuser_policy.envs.plan_tracking_env import LABEL_SEMANTIC, OBS_BEV, SCENARIO_DURATIONS
 from meanfuser_policy.eval.episode_metrics import EpisodeTrajectory, episode_metrics
-from meanfuser_policy.eval.policies import ACTION, PROPOSALS, validate_policy_output
+from meanfuser_policy.eval.policies import ACTION, PROPOSALS, seeded_noise, validate_policy_output
 from meanfuser_policy.eval.privileged import DEMONSTRATOR_PLAN, REFERENCE_PROGRESS
 from meanfuser_policy.eval.proposal_metrics import diversity, min_l2, proposals_off_road
 from meanfuser_policy.eval.summary import summarize, write_summary
@@ -174,10 +173,9 @@ def evaluate_scenario(
     collector = Collector(env, policy, frames_per_batch=workers, total_frames=-1)
     tracker = _EpisodeTracker(remaining=set(todo), duration=duration, coverage=coverage)
     progress = tqdm(total=len(todo), desc=f"{policy_name} / {scenario}", unit="ep")
-    # A stochastic policy draws its noise from torch's global RNG: seeding it from the first episode to run
-    # makes a run repeatable (the same rows to do give the same episodes); fork_rng keeps the caller's state.
-    with torch.random.fork_rng():
-        torch.manual_seed(todo[0])
+    # Seeding the policy's noise from the first episode to run makes a run repeatable (the same rows to do
+    # give the same episodes).
+    with seeded_noise(todo[0]):
         try:
             with path.open("a") as f:
                 for row, episode in _finished_episodes(collector, tracker, workers):
