@@ -179,13 +179,17 @@ def write_report(args: argparse.Namespace) -> None:
     logger.info("report: %s", args.report)
 
 
+def trained_checkpoints(args: argparse.Namespace, names: set[str]) -> list[tuple[Cell, Path]]:
+    """The cells among ``names`` that train a run of their own, each with its selected checkpoint."""
+    return [(c, args.runs / c.run_name / "best") for c in CELLS if c.name in names and c.trained_by is None]
+
+
 def measure_selectors(args: argparse.Namespace, names: set[str]) -> None:
     """Selector-sensitivity rows for the trained MeanFuser-family cells among ``names`` not yet measured."""
     sensitivity = args.eval_root.parent / report.SENSITIVITY_FILE
     measured = read_rows(sensitivity)
-    trained = [str(args.runs / c.name / "best") for c in CELLS
-               if c.name in names and c.policy_type == "meanfuser" and c.trained_by is None]
-    missing = [checkpoint for checkpoint in trained if checkpoint not in measured]
+    missing = [str(checkpoint) for c, checkpoint in trained_checkpoints(args, names)
+               if c.policy_type == "meanfuser" and str(checkpoint) not in measured]
     if missing:
         selector_sensitivity.main(["--policy", *missing, "--dataset", str(args.val_data), "--steps", "10", "--out", str(sensitivity)])
 
@@ -195,13 +199,13 @@ def measure_plan_consistency(args: argparse.Namespace, names: set[str]) -> None:
     measured whose checkpoint is on this machine (a cell finished on an earlier machine has none here)."""
     out = args.eval_root.parent / report.CONSISTENCY_FILE
     measured = {r["policy"] for r in read_rows(out, plan_consistency.ROW_KEY).values()}
-    for c in CELLS:
-        checkpoint = args.runs / c.run_name / "best"
-        if c.name in names and c.trained_by is None and str(checkpoint) not in measured:
-            if checkpoint.exists():
-                plan_consistency.main(["--policy", str(checkpoint), "--out", str(out)])
-            else:
-                logger.warning("%s: no checkpoint at %s, plan consistency not measured", c.name, checkpoint)
+    for c, checkpoint in trained_checkpoints(args, names):
+        if str(checkpoint) in measured:
+            continue
+        if checkpoint.exists():
+            plan_consistency.main(["--policy", str(checkpoint), "--out", str(out)])
+        else:
+            logger.warning("%s: no checkpoint at %s, plan consistency not measured", c.name, checkpoint)
 
 
 def finish(args: argparse.Namespace, done: set[str]) -> None:
