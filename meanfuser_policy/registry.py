@@ -97,6 +97,7 @@ def load_checkpoint(location: str | Path, **kwargs) -> TensorDictModuleBase:
     policy_type = json.loads((path / "config.json").read_text()).get("type")
     from lerobot.configs import PreTrainedConfig
 
+    import lerobot.policies  # noqa: F401  (registers LeRobot's own policy types, e.g. diffusion)
     import lerobot_policy_meanfuser  # noqa: F401  (registers this package's policy types)
     from meanfuser_policy.policy.configuration_bev_planner import BevPlannerConfig
 

@@ -2,6 +2,7 @@
 TensorDict face and the registry."""
 
 import math
+import os
 
 import pytest
 import torch
@@ -142,13 +143,11 @@ def test_diffusiondrive_save_load_round_trip_and_unfitted_error(tmp_path):
         DiffusionDriveConfig(inference_noise_level=2000)
 
 
-def test_a_lerobot_diffusion_policy_drives_through_the_registry(tmp_path):
-    """LeRobot's own diffusion policy (the external peer) gets its TensorDict face from the registry."""
+def _save_tiny_lerobot_diffusion(root):
+    """A small untrained LeRobot diffusion checkpoint with its processors, saved as lerobot-train saves one."""
     from lerobot.policies.diffusion.configuration_diffusion import DiffusionConfig
     from lerobot.policies.diffusion.modeling_diffusion import DiffusionPolicy
     from lerobot.policies.factory import make_pre_post_processors
-
-    from meanfuser_policy.policy.lerobot_actor import LeRobotActor
 
     torch.manual_seed(0)
     config = DiffusionConfig(
@@ -164,9 +163,17 @@ def test_a_lerobot_diffusion_policy_drives_through_the_registry(tmp_path):
         "action": {"min": plans.min(0).values, "max": plans.max(0).values},
     }
     pre, post = make_pre_post_processors(config, dataset_stats=stats)
-    path = tmp_path / "checkpoints" / "last" / "pretrained_model"
+    path = root / "checkpoints" / "last" / "pretrained_model"
     for part in (policy, pre, post):
         part.save_pretrained(path)
+    return stats
+
+
+def test_a_lerobot_diffusion_policy_drives_through_the_registry(tmp_path):
+    """LeRobot's own diffusion policy (the external peer) gets its TensorDict face from the registry."""
+    from meanfuser_policy.policy.lerobot_actor import LeRobotActor
+
+    stats = _save_tiny_lerobot_diffusion(tmp_path)
     actor = registry.make_policy(str(tmp_path))
     assert isinstance(actor, LeRobotActor) and actor.in_keys[-1] == "is_init" and actor.out_keys == ["action"]
     td = observation((2,))
@@ -176,3 +183,17 @@ def test_a_lerobot_diffusion_policy_drives_through_the_registry(tmp_path):
     # unnormalised into the training plans' range (min-max normalisation, clipped noise)
     low, high = stats["action"]["min"].reshape(8, 3), stats["action"]["max"].reshape(8, 3)
     assert ((out["action"] >= low - 1e-3) & (out["action"] <= high + 1e-3)).all()
+
+
+def test_a_fresh_process_loads_a_lerobot_diffusion_checkpoint_by_path(tmp_path):
+    """The evaluation command runs in a process that never imported LeRobot's diffusion config: the
+    registry must register LeRobot's policy types itself (it once knew only this package's)."""
+    import subprocess
+    import sys
+
+    _save_tiny_lerobot_diffusion(tmp_path)
+    code = "import sys; from meanfuser_policy import registry; print(type(registry.make_policy(sys.argv[1])).__name__)"
+    done = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
+                          env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip().splitlines()[-1] == "LeRobotActor"
