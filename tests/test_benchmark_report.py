@@ -69,6 +69,24 @@ def test_report_without_any_cell_still_renders(tmp_path):
     assert "not measured yet: `python -m meanfuser_policy.eval.plan_consistency" in text
 
 
+def test_pdms_bar_judges_rows_with_a_seed_repeat_by_their_seeds_mean(tmp_path):
+    write_results(tmp_path / "results.jsonl", {
+        "meanfuser": summary(0.94), "meanfuser_seed2": summary(0.92),
+        "flow_matching_n1": summary(0.90), "flow_matching_n1_seed2": summary(0.98),  # alone, seed 2 would look far ahead
+    })
+    text = report.write_report(tmp_path / "results.jsonl", tmp_path / "eval", tmp_path, tmp_path / "benchmark.md")
+    assert "MeanFuser 0.930, mean of 2 training seeds; best other 0.940 (flow_matching_n1, mean of 2 training seeds)" in text
+    assert "fails: flow_matching_n1 higher (by less than the half range between flow_matching_n1's training seeds, 0.040)" in text
+
+
+def test_paired_difference_averages_a_rows_training_seeds_per_test_seed(tmp_path):
+    for name, values in (("a", {1: 0.9, 2: 0.8}), ("a_seed2", {1: 0.7, 2: 0.6, 3: 0.5}), ("b", {1: 0.5, 2: 0.5, 3: 0.5})):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "merge.jsonl").write_text("".join(json.dumps({"seed": s, "episode_pdms": v}) + "\n" for s, v in values.items()))
+    mean, low, high, n = report.paired_difference(tmp_path, ["a", "a_seed2"], "b", "merge")
+    assert n == 2 and abs(mean - 0.25) < 1e-9  # seed 1: 0.8 - 0.5, seed 2: 0.7 - 0.5; seed 3 lacks run "a"
+
+
 def test_paired_difference_matches_seeds_both_cells_drove(tmp_path):
     for name, values in (("a", {1: 0.9, 2: 0.8, 3: 0.7}), ("b", {1: 0.8, 2: 0.7, 4: 0.1})):
         (tmp_path / name).mkdir()

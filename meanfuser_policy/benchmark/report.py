@@ -199,18 +199,36 @@ def speed_section(root: Path) -> list[str]:
     return lines
 
 
-def paired_difference(eval_root: Path, a: str, b: str, scenario: str) -> tuple[float, float, float, int] | None:
-    """Mean episode-PDMS difference ``a - b`` over the test seeds both cells drove, with its 95 % interval."""
+def paired_difference(eval_root: Path, a: str | list[str], b: str | list[str], scenario: str) -> tuple[float, float, float, int] | None:
+    """Mean episode-PDMS difference ``a - b`` over the test seeds both sides drove, with its 95 % interval.
+
+    A side may be several cells (a row and its training-seed repeats): per test seed it counts as their mean,
+    so the interval covers the test seeds' spread, not the training seeds' (two seeds cannot estimate that).
+    """
     def load(name: str) -> dict[int, float]:
         f = eval_root / name / f"{scenario}.jsonl"
         return {} if not f.exists() else {r["seed"]: r["episode_pdms"] for r in map(json.loads, f.read_text().splitlines())}
 
-    x, y = load(a), load(b)
+    def side(names: str | list[str]) -> dict[int, float]:
+        runs = [load(n) for n in ([names] if isinstance(names, str) else names)]
+        common = set.intersection(*(set(r) for r in runs))
+        return {s: float(np.mean([r[s] for r in runs])) for s in common}
+
+    x, y = side(a), side(b)
     seeds = sorted(set(x) & set(y))
     if len(seeds) < 2:
         return None
     mean, low, high = mean_interval(np.array([x[s] - y[s] for s in seeds]))
     return mean, low, high, len(seeds)
+
+
+def training_seeds(name: str, rows: dict[str, dict]) -> list[str]:
+    """The cell and its training-seed repeat where that has run: the PDMS bars judge a row by its seeds' mean."""
+    return [n for n in (name, name + "_seed2") if n in rows]
+
+
+def _seeds_note(cells: list[str]) -> str:
+    return f", mean of {len(cells)} training seeds" if len(cells) > 1 else ""
 
 
 def bars(rows: dict[str, dict], speed: dict | None, eval_root: Path) -> list[str]:
@@ -222,19 +240,25 @@ def bars(rows: dict[str, dict], speed: dict | None, eval_root: Path) -> list[str
         if mf is None:
             lines.append(f"| MeanFuser ep. PDMS >= every learned baseline, {sc} | - | open |")
             continue
-        m = _mean(mf["scenarios"][sc], "episode_pdms")
-        done = {n: _mean(rows[n]["scenarios"][sc], "episode_pdms") for n in learned if n in rows}
+        seeds = {n: training_seeds(n, rows) for n in ["meanfuser", *learned] if n in rows}
+        pdms = {n: [_mean(rows[c]["scenarios"][sc], "episode_pdms") for c in cells] for n, cells in seeds.items()}
+        m = float(np.mean(pdms.pop("meanfuser")))
+        done = {n: float(np.mean(v)) for n, v in pdms.items()}
         beaten = [n for n, v in done.items() if v > m]
         missing = [n for n in learned if n not in rows]
-        text = f"MeanFuser {m:.3f}; best other " + (f"{max(done.values()):.3f} ({max(done, key=done.get)})" if done else "-")
+        text = f"MeanFuser {m:.3f}{_seeds_note(seeds['meanfuser'])}; best other " + (
+            f"{max(done.values()):.3f} ({max(done, key=done.get)}{_seeds_note(seeds[max(done, key=done.get)])})" if done else "-")
         verdict = "fails: " + ", ".join(beaten) + " higher" if beaten else ("holds" if not missing else f"holds so far ({len(missing)} row{'s' if len(missing) > 1 else ''} open)")
         if done:
             best = max(done, key=done.get)
-            diff = paired_difference(eval_root, "meanfuser", best, sc)
+            diff = paired_difference(eval_root, seeds["meanfuser"], seeds[best], sc)
             if diff:
                 text += f"; paired over {diff[3]} seeds, MeanFuser - {best} = {diff[0]:+.3f} [{diff[1]:+.3f}, {diff[2]:+.3f}]"
-                if beaten and diff[2] > 0:
-                    verdict += " (the paired interval includes 0: a tie within this evaluation's resolution)"
+            half_range = (max(pdms[best]) - min(pdms[best])) / 2
+            if beaten and diff and diff[2] > 0:
+                verdict += " (the paired interval includes 0: a tie within this evaluation's resolution)"
+            elif beaten and len(pdms[best]) > 1 and done[best] - m < half_range:
+                verdict += f" (by less than the half range between {best}'s training seeds, {half_range:.3f})"
         lines.append(f"| MeanFuser ep. PDMS >= every learned baseline, {sc} | {text} | {verdict} |")
     if speed:
         by = {r["method"]: r for r in speed["rows"]}
