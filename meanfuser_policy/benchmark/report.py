@@ -246,11 +246,11 @@ def bars(rows: dict[str, dict], speed: dict | None, eval_root: Path) -> list[str
         done = {n: float(np.mean(v)) for n, v in pdms.items()}
         beaten = [n for n, v in done.items() if v > m]
         missing = [n for n in learned if n not in rows]
+        best = max(done, key=done.get) if done else None
         text = f"MeanFuser {m:.3f}{_seeds_note(seeds['meanfuser'])}; best other " + (
-            f"{max(done.values()):.3f} ({max(done, key=done.get)}{_seeds_note(seeds[max(done, key=done.get)])})" if done else "-")
+            f"{done[best]:.3f} ({best}{_seeds_note(seeds[best])})" if best else "-")
         verdict = "fails: " + ", ".join(beaten) + " higher" if beaten else ("holds" if not missing else f"holds so far ({len(missing)} row{'s' if len(missing) > 1 else ''} open)")
-        if done:
-            best = max(done, key=done.get)
+        if best:
             diff = paired_difference(eval_root, seeds["meanfuser"], seeds[best], sc)
             if diff:
                 text += f"; paired over {diff[3]} seeds, MeanFuser - {best} = {diff[0]:+.3f} [{diff[1]:+.3f}, {diff[2]:+.3f}]"
